@@ -1,0 +1,146 @@
+"""Device functions every pass shares: grid cells, neighbour ranges, pair vectors, EOS, kernel."""
+
+import functools
+from types import SimpleNamespace
+
+import warp as wp
+
+from .smoothing import make_smoothing
+from .types import params_struct, scalar_types
+
+
+@functools.cache
+def toolkit(features):
+    """Device functions closed over the feature set's dimension, precision, kernel and periodicity.
+
+    The sorted grid has cells of at least the support radius 2h, x fastest. ``cell_start`` holds,
+    for every cell c, the first sorted index whose key is >= c (empty cells included), and
+    ``cell_start[cells]`` is the count of particles still in the domain, so the particles of the
+    consecutive cells c0..c1 are the contiguous range [cell_start[c0], cell_start[c1 + 1]).
+    A neighbour search therefore visits 3^(dim-1) rows of three cells, one range per row
+    (three ranges per row when the x axis is periodic).
+    """
+    dim = features.dim
+    real, vec = scalar_types(dim, features.precision)
+    Params = params_struct(dim, features.precision)
+    periodic = tuple(features.periodic[:dim])
+    shape, shape_derivative = make_smoothing(features.kernel, real)
+    rows = 3 ** (dim - 1)
+    segments = 3 if periodic[0] else 1
+    gamma_is_seven = features.gamma_is_seven
+
+    @wp.func
+    def axis_cell(x: real, lo: real, inv: real, n: int) -> int:
+        return wp.clamp(int(wp.floor((x - lo) * inv)), 0, n - 1)
+
+    @wp.func
+    def cell_coords(x: vec, p: Params) -> wp.vec3i:
+        c = wp.vec3i(0, 0, 0)
+        c[0] = axis_cell(x[0], p.domain_lo[0], p.inv_cell_size[0], p.cell_counts[0])
+        c[1] = axis_cell(x[1], p.domain_lo[1], p.inv_cell_size[1], p.cell_counts[1])
+        if wp.static(dim == 3):
+            c[2] = axis_cell(x[2], p.domain_lo[2], p.inv_cell_size[2], p.cell_counts[2])
+        return c
+
+    @wp.func
+    def cell_index(c: wp.vec3i, p: Params) -> int:
+        return c[0] + p.cell_counts[0] * (c[1] + p.cell_counts[1] * c[2])
+
+    @wp.func
+    def wrap_axis(c: int, n: int, is_periodic: int) -> int:
+        """Cell index along one axis after a step off the grid: wrapped, or -1 if outside."""
+        if is_periodic != 0:
+            return (c + n) % n
+        if c < 0 or c >= n:
+            return -1
+        return c
+
+    px, py, pz = (int(periodic[k]) if k < dim else 0 for k in range(3))
+
+    @wp.func
+    def neighbour_range(
+        c: wp.vec3i, row: int, segment: int, p: Params, cell_start: wp.array(dtype=wp.int32)
+    ) -> wp.vec2i:
+        """Sorted index range [lo, hi) of one row segment of the cells around cell c."""
+        oy = row % 3 - 1
+        oz = row / 3 - 1
+        if wp.static(dim == 2):
+            oz = 0
+        cy = wrap_axis(c[1] + oy, p.cell_counts[1], py)
+        cz = wrap_axis(c[2] + oz, p.cell_counts[2], pz)
+        if cy < 0 or cz < 0:
+            return wp.vec2i(0, 0)
+        base = p.cell_counts[0] * (cy + p.cell_counts[1] * cz)
+        if wp.static(px != 0):
+            cx = wrap_axis(c[0] + segment - 1, p.cell_counts[0], 1)
+            return wp.vec2i(cell_start[base + cx], cell_start[base + cx + 1])
+        lo = wp.max(c[0] - 1, 0)
+        hi = wp.min(c[0] + 1, p.cell_counts[0] - 1)
+        return wp.vec2i(cell_start[base + lo], cell_start[base + hi + 1])
+
+    @wp.func
+    def pair_vector(xi: vec, xj: vec, p: Params) -> vec:
+        """x_ij = x_i - x_j, minimum image on periodic axes."""
+        d = xi - xj
+        if wp.static(px != 0):
+            d[0] = d[0] - p.domain_size[0] * wp.round(d[0] / p.domain_size[0])
+        if wp.static(py != 0):
+            d[1] = d[1] - p.domain_size[1] * wp.round(d[1] / p.domain_size[1])
+        if wp.static(pz != 0):
+            d[2] = d[2] - p.domain_size[2] * wp.round(d[2] / p.domain_size[2])
+        return d
+
+    @wp.func
+    def density_power(ratio: real, p: Params) -> real:
+        """(rho / rho0)^gamma; gamma = 7 is multiplied out."""
+        if wp.static(gamma_is_seven):
+            r2 = ratio * ratio
+            return r2 * r2 * r2 * ratio
+        return wp.pow(ratio, p.eos_gamma)
+
+    @wp.func
+    def pressure(rho: real, p: Params) -> real:
+        """Murnaghan (Tait) EOS: p = k0 [(rho/rho0)^gamma - 1]."""
+        return p.eos_stiffness * (density_power(rho / p.rest_density, p) - real(1.0))
+
+    @wp.func
+    def density_of_pressure(pres: real, p: Params) -> real:
+        """Inverse EOS: rho = rho0 (p/k0 + 1)^(1/gamma) (argument floored at 1e-3)."""
+        base = wp.max(pres / p.eos_stiffness + real(1.0), real(1.0e-3))
+        return p.rest_density * wp.pow(base, real(1.0) / p.eos_gamma)
+
+    @wp.func
+    def sound_speed(rho: real, p: Params) -> real:
+        """Local sound speed c = c0 (rho/rho0)^((gamma-1)/2)."""
+        ratio = wp.max(rho / p.rest_density, real(1.0e-3))
+        return p.sound_speed * wp.pow(ratio, real(0.5) * (p.eos_gamma - real(1.0)))
+
+    @wp.func
+    def kernel_value(r: real, p: Params) -> real:
+        return p.kernel_norm * shape(r / p.smoothing_length)
+
+    @wp.func
+    def kernel_gradient(d: vec, r: real, p: Params) -> vec:
+        """grad_i W(x_ij) = dW/dr x_ij / r (zero at r = 0)."""
+        if r <= real(0.0):
+            return d * real(0.0)
+        dwdr = p.kernel_norm * shape_derivative(r / p.smoothing_length) / p.smoothing_length
+        return d * (dwdr / r)
+
+    return SimpleNamespace(
+        dim=dim,
+        real=real,
+        vec=vec,
+        Params=Params,
+        rows=rows,
+        segments=segments,
+        cell_coords=cell_coords,
+        cell_index=cell_index,
+        neighbour_range=neighbour_range,
+        pair_vector=pair_vector,
+        pressure=pressure,
+        density_of_pressure=density_of_pressure,
+        sound_speed=sound_speed,
+        kernel_value=kernel_value,
+        kernel_gradient=kernel_gradient,
+    )

@@ -1,0 +1,78 @@
+"""Density pass: continuity, Shepard filter, or plain summation (``features.density``).
+
+* "continuity": rho_i^{n+1} = rho_i^n + dt rho_i^n sum_j (m / rho_j) v_ij . grad_i W_ij, with the
+  half-step velocities v^{n+1/2} at x^{n+1}; every ``shepard_interval``-th step (when
+  ``shepard_reinit``) the Shepard filter below replaces it.
+* "shepard": the Shepard filter (Colagrossi & Landrini 2003) every step:
+  rho_i = sum_j m W_ij / sum_j (m / rho_j) W_ij.
+* "summation": rho_i = sum_j m W_ij (verification only: deficient at a free surface).
+Sums run over fluid and wall neighbours, j = i included (it adds nothing to the continuity sum).
+The result goes to ``rho_new`` and is accepted by a second launch, so every thread reads the
+densities of the previous step.
+"""
+
+import warp as wp
+
+from .common import toolkit
+from .types import DT, FLUID, STEP, TARGET, TIME, scratch_struct, state_struct
+
+
+def make_density_kernels(features):
+    tk = toolkit(features)
+    real = tk.real
+    State = state_struct(features)
+    Scratch = scratch_struct(features)
+    Params = tk.Params
+    mode = features.density
+    reinit = features.shepard_reinit
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def density_pass(
+        s: State,
+        w: Scratch,
+        p: Params,
+        clock: wp.array(dtype=wp.float64),
+        counters: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        rho_i = s.rho[i]
+        w.rho_new[i] = rho_i
+        if clock[TIME] >= clock[TARGET] or s.body[i] != FLUID:
+            return
+        filter_step = wp.static(mode == "shepard")
+        if wp.static(reinit):
+            filter_step = counters[STEP] % p.shepard_interval == 0
+        xi = s.x[i]
+        vi = s.v[i]
+        c = tk.cell_coords(xi, p)
+        mass_sum = real(0.0)
+        volume_sum = real(0.0)
+        divergence = real(0.0)
+        for row in range(wp.static(tk.rows)):
+            for segment in range(wp.static(tk.segments)):
+                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
+                for j in range(span[0], span[1]):
+                    d = tk.pair_vector(xi, s.x[j], p)
+                    r = wp.length(d)
+                    if r < p.support_radius:
+                        if wp.static(mode == "continuity"):
+                            divergence += (p.particle_mass / s.rho[j]) * wp.dot(
+                                vi - s.v[j], tk.kernel_gradient(d, r, p)
+                            )
+                        wij = tk.kernel_value(r, p)
+                        mass_sum += p.particle_mass * wij
+                        if wp.static(mode != "summation"):
+                            volume_sum += p.particle_mass / s.rho[j] * wij
+        if wp.static(mode == "summation"):
+            w.rho_new[i] = mass_sum
+        elif filter_step:
+            w.rho_new[i] = mass_sum / volume_sum
+        else:
+            w.rho_new[i] = rho_i + real(clock[DT]) * rho_i * divergence
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def accept_density(s: State, w: Scratch):
+        i = wp.tid()
+        s.rho[i] = w.rho_new[i]
+
+    return density_pass, accept_density

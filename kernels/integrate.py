@@ -1,0 +1,207 @@
+"""Kick-drift-kick time integration, prescribed wall motion, and the on-device clock.
+
+Stormer-Verlet with the density as a drifted coordinate (a^n from the interaction pass at x^n):
+  v^{n+1/2} = v^n + dt/2 a^n,  x^{n+1} = x^n + dt v^{n+1/2}            (advance)
+  rho^{n+1} from the density pass at x^{n+1} with v^{n+1/2}           (density.py)
+  a^{n+1} from the interaction pass at x^{n+1}, rho^{n+1}, v^{n+1/2}  (momentum.py)
+  v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}                                   (finish)
+Updating rho with the half-step velocity makes the acoustic sub-system a leapfrog (stable for
+omega dt < 2); updating v and rho from the same evaluation would be an explicit Euler scheme for
+sound waves, which grows without bound.
+dt^{n+1} = min(C min_i dt_i, dt_viscous, t_target - t^{n+1}); it lives in a device array, so a
+captured graph stays valid while it changes, and output times are hit exactly. Reductions are
+blocked (one thread per fixed block, then one thread over the blocks): no float atomics, the
+same order every run.
+"""
+
+import warp as wp
+
+from .common import toolkit
+from .types import (
+    DT,
+    DT_STABLE,
+    FLUID,
+    HALTED,
+    HIT_TARGET,
+    LOST,
+    SERIES_ROWS,
+    STAT_LOST,
+    STAT_MAX_DENSITY_DEVIATION,
+    STAT_MAX_SPEED,
+    STAT_MIN_DT,
+    STAT_NONFINITE,
+    STEP,
+    TARGET,
+    TIME,
+    scratch_struct,
+    state_struct,
+)
+
+
+def make_integration_kernels(features):
+    tk = toolkit(features)
+    real, vec = tk.real, tk.vec
+    dim = tk.dim
+    State = state_struct(features)
+    Scratch = scratch_struct(features)
+    Params = tk.Params
+    moving = features.moving_walls
+    forces = features.force_bodies
+    px, py, pz = (bool(features.periodic[k]) if k < dim else False for k in range(3))
+
+    @wp.func
+    def wall_velocity(b: int, t: wp.float64, w: Scratch) -> vec:
+        window = w.body_window[b]
+        if t >= window[0] and t < window[1]:
+            return w.body_velocity[b]
+        return vec()
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def advance(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
+        """First half kick and drift of fluid particles; prescribed motion of walls."""
+        i = wp.tid()
+        t = clock[TIME]
+        if t >= clock[TARGET]:
+            return
+        dt = real(clock[DT])
+        b = s.body[i]
+        if b == LOST:
+            return
+        x = s.x[i]
+        if b == FLUID:
+            v = s.v[i] + s.a[i] * (real(0.5) * dt)
+            s.v[i] = v
+            x = x + v * dt
+        else:
+            if wp.static(moving):
+                x = x + wall_velocity(b, t, w) * dt
+                s.v[i] = wall_velocity(b, t + clock[DT], w)
+            else:
+                return
+        if wp.static(px):
+            x[0] = x[0] - p.domain_size[0] * wp.floor((x[0] - p.domain_lo[0]) / p.domain_size[0])
+        if wp.static(py):
+            x[1] = x[1] - p.domain_size[1] * wp.floor((x[1] - p.domain_lo[1]) / p.domain_size[1])
+        if wp.static(pz):
+            x[2] = x[2] - p.domain_size[2] * wp.floor((x[2] - p.domain_lo[2]) / p.domain_size[2])
+        s.x[i] = x
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def finish(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
+        """Second half kick; per-block minimum step, maxima, counts and structure forces."""
+        block = wp.tid()
+        if clock[TIME] >= clock[TARGET]:
+            return
+        dt = real(clock[DT])
+        first = block * p.block_size
+        last = wp.min(first + p.block_size, s.x.shape[0])
+        min_dt = real(1.0e30)
+        max_speed = real(0.0)
+        max_deviation = real(0.0)
+        nonfinite = int(0)
+        lost = int(0)
+        if wp.static(forces):
+            for f in range(p.force_body_count):
+                w.block_force[block * p.force_body_count + f] = vec()
+        for i in range(first, last):
+            b = s.body[i]
+            if b == LOST:
+                lost += 1
+            elif b == FLUID:
+                v = s.v[i] + s.a[i] * (real(0.5) * dt)
+                s.v[i] = v
+                rho = s.rho[i]
+                speed = wp.length(v)
+                if not (wp.isfinite(speed) and wp.isfinite(rho) and wp.isfinite(s.x[i][0])):
+                    nonfinite += 1
+                else:
+                    max_speed = wp.max(max_speed, speed)
+                    max_deviation = wp.max(max_deviation, wp.abs(rho / p.rest_density - real(1.0)))
+                    min_dt = wp.min(min_dt, w.dt_local[i])
+            else:
+                if wp.static(forces):
+                    slot = w.body_force_slot[b]
+                    if slot >= 0:
+                        k = block * p.force_body_count + slot
+                        w.block_force[k] = w.block_force[k] + w.force[i]
+        w.block_min_dt[block] = min_dt
+        w.block_max_speed[block] = max_speed
+        w.block_max_density_deviation[block] = max_deviation
+        w.block_nonfinite[block] = nonfinite
+        w.block_lost[block] = lost
+
+    @wp.func
+    def choose_step(clock: wp.array(dtype=wp.float64), counters: wp.array(dtype=wp.int32)):
+        remaining = clock[TARGET] - clock[TIME]
+        stable = clock[DT_STABLE]
+        if remaining <= stable:
+            clock[DT] = wp.max(remaining, wp.float64(0.0))
+            counters[HIT_TARGET] = 1
+        else:
+            clock[DT] = stable
+            counters[HIT_TARGET] = 0
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def advance_clock(
+        w: Scratch,
+        p: Params,
+        clock: wp.array(dtype=wp.float64),
+        counters: wp.array(dtype=wp.int32),
+        stats: wp.array(dtype=wp.float64),
+    ):
+        """One thread: t += dt, reduce the blocks, record the force row, choose the next dt."""
+        t = clock[TIME]
+        target = clock[TARGET]
+        if t >= target:
+            return
+        dt = clock[DT]
+        t_new = t + dt
+        if counters[HIT_TARGET] != 0:
+            t_new = target
+        if dt > wp.float64(0.0):
+            counters[STEP] = counters[STEP] + 1
+        min_dt = real(1.0e30)
+        max_speed = real(0.0)
+        max_deviation = real(0.0)
+        nonfinite = int(0)
+        lost = int(0)
+        for k in range(p.block_count):
+            min_dt = wp.min(min_dt, w.block_min_dt[k])
+            max_speed = wp.max(max_speed, w.block_max_speed[k])
+            max_deviation = wp.max(max_deviation, w.block_max_density_deviation[k])
+            nonfinite += w.block_nonfinite[k]
+            lost += w.block_lost[k]
+        if wp.static(forces):
+            row = counters[SERIES_ROWS]
+            if row < p.series_capacity:
+                w.series_time[row] = t_new
+                for f in range(p.force_body_count):
+                    total = vec()
+                    for k in range(p.block_count):
+                        total = total + w.block_force[k * p.force_body_count + f]
+                    for a in range(wp.static(dim)):
+                        column = (row * p.force_body_count + f) * wp.static(dim) + a
+                        w.series_force[column] = wp.float64(total[a])
+                counters[SERIES_ROWS] = row + 1
+        stats[STAT_MAX_SPEED] = wp.float64(max_speed)
+        stats[STAT_MAX_DENSITY_DEVIATION] = wp.float64(max_deviation)
+        stats[STAT_MIN_DT] = wp.float64(min_dt)
+        stats[STAT_NONFINITE] = wp.float64(nonfinite)
+        stats[STAT_LOST] = wp.float64(lost)
+        stable = wp.min(wp.float64(p.cfl) * wp.float64(min_dt), p.dt_viscous)
+        clock[TIME] = t_new
+        clock[DT_STABLE] = stable
+        if nonfinite > 0:
+            counters[HALTED] = 1
+            clock[TARGET] = t_new
+        choose_step(clock, counters)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def set_target(
+        clock: wp.array(dtype=wp.float64), counters: wp.array(dtype=wp.int32), target: wp.float64
+    ):
+        """Host-side (outside the graph): aim at the next output time."""
+        clock[TARGET] = target
+        choose_step(clock, counters)
+
+    return advance, finish, advance_clock, set_target

@@ -1,0 +1,72 @@
+"""All kernels of one feature set, built once per feature set (cached)."""
+
+import functools
+from dataclasses import dataclass
+
+from .density import make_density_kernels
+from .grid import make_grid_kernels
+from .integrate import make_integration_kernels
+from .momentum import make_interaction_kernel
+from .types import params_struct, scratch_struct, state_struct
+from .walls import make_wall_kernel
+
+
+@dataclass(frozen=True)
+class StepKernels:
+    """The kernels of one time step, specialised for a feature set; ``None`` where not needed."""
+
+    Params: type
+    State: type
+    Scratch: type
+    advance: object
+    cell_keys: object
+    reorder: object
+    cell_ranges: object
+    density_pass: object
+    accept_density: object
+    wall_state: object | None
+    interaction: object
+    finish: object
+    advance_clock: object
+    set_target: object
+
+    def modules(self):
+        """The Warp modules these kernels compile into (one per kernel)."""
+        kernels = (
+            self.advance,
+            self.cell_keys,
+            self.reorder,
+            self.cell_ranges,
+            self.density_pass,
+            self.accept_density,
+            self.wall_state,
+            self.interaction,
+            self.finish,
+            self.advance_clock,
+            self.set_target,
+        )
+        return [k.module for k in kernels if k is not None]
+
+
+@functools.cache
+def step_kernels(features) -> StepKernels:
+    cell_keys, reorder, cell_ranges = make_grid_kernels(features)
+    density_pass, accept_density = make_density_kernels(features)
+    wall_state = make_wall_kernel(features) if features.walls else None
+    advance, finish, advance_clock, set_target = make_integration_kernels(features)
+    return StepKernels(
+        Params=params_struct(features.dim, features.precision),
+        State=state_struct(features),
+        Scratch=scratch_struct(features),
+        advance=advance,
+        cell_keys=cell_keys,
+        reorder=reorder,
+        cell_ranges=cell_ranges,
+        density_pass=density_pass,
+        accept_density=accept_density,
+        wall_state=wall_state,
+        interaction=make_interaction_kernel(features),
+        finish=finish,
+        advance_clock=advance_clock,
+        set_target=set_target,
+    )

@@ -1,0 +1,68 @@
+"""Generalized wall boundary (Adami, Hu & Adams 2012, J. Comput. Phys. 231:7057, eqs. 22-28).
+
+For each wall particle w with fluid neighbours f:
+  p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f x_wf W_wf] / sum_f W_wf,   x_wf = x_w - x_f
+  rho_w = rho0 (p_w / k0 + 1)^(1/gamma)                      (inverse Murnaghan EOS)
+  v~_w = 2 v_w - sum_f v_f W_wf / sum_f W_wf                   (no-slip, viscous term only)
+A wall particle with no fluid neighbour keeps p = 0, rho = rho0, v~ = v_w. Prescribed motions are
+piecewise-constant translations, so the wall acceleration a_w is zero between motion changes.
+"""
+
+import warp as wp
+
+from .common import toolkit
+from .types import FLUID, LOST, TARGET, TIME, scratch_struct, state_struct
+
+
+def make_wall_kernel(features):
+    tk = toolkit(features)
+    real, vec = tk.real, tk.vec
+    State = state_struct(features)
+    Scratch = scratch_struct(features)
+    Params = tk.Params
+    viscous = features.physical_viscosity
+    gravity = features.gravity
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def wall_state(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
+        i = wp.tid()
+        if clock[TIME] >= clock[TARGET]:
+            return
+        b = s.body[i]
+        if b == FLUID or b == LOST:
+            return
+        xi = s.x[i]
+        c = tk.cell_coords(xi, p)
+        weight = real(0.0)
+        pressure_sum = real(0.0)
+        moment = vec()
+        velocity_sum = vec()
+        for row in range(wp.static(tk.rows)):
+            for segment in range(wp.static(tk.segments)):
+                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
+                for j in range(span[0], span[1]):
+                    if s.body[j] == FLUID:
+                        d = tk.pair_vector(xi, s.x[j], p)
+                        r = wp.length(d)
+                        if r < p.support_radius:
+                            wij = tk.kernel_value(r, p)
+                            rho_j = s.rho[j]
+                            weight += wij
+                            pressure_sum += tk.pressure(rho_j, p) * wij
+                            if wp.static(gravity):
+                                moment += d * (rho_j * wij)
+                            if wp.static(viscous):
+                                velocity_sum += s.v[j] * wij
+        if weight > real(0.0):
+            wall_pressure = pressure_sum / weight
+            if wp.static(gravity):
+                wall_pressure += wp.dot(p.gravity, moment) / weight
+            s.rho[i] = tk.density_of_pressure(wall_pressure, p)
+            if wp.static(viscous):
+                w.v_wall[i] = real(2.0) * s.v[i] - velocity_sum / weight
+        else:
+            s.rho[i] = p.rest_density
+            if wp.static(viscous):
+                w.v_wall[i] = s.v[i]
+
+    return wall_state

@@ -1,0 +1,34 @@
+"""Graph replay equals plain launches, and two identical CPU runs are bit-identical."""
+
+import numpy as np
+
+from warpsph.cli import build_scene
+from warpsph.model import build_model
+from warpsph.solver import Solver
+
+
+def trajectory(use_graph, device="cpu", t_end=0.03):
+    # the wet-bed dam break at a coarse dx: moving gate, walls, viscosity, artificial viscosity
+    scene = build_scene("dam_break_wet_2d", [], dx=0.009, t_end=t_end)
+    solver = Solver(build_model(scene), device=device, use_graph=use_graph)
+    solver.prepare()
+    solver.advance_to(t_end)
+    return solver.steps, solver.fields()
+
+
+def test_graph_replay_matches_plain_launches(device):
+    steps_graph, graph = trajectory(True, device)
+    steps_plain, plain = trajectory(False, device)
+    assert steps_graph == steps_plain > 20
+    for name in ("x", "v", "rho", "body"):
+        assert np.array_equal(graph[name], plain[name]), name
+
+
+def test_two_cpu_runs_are_bit_identical():
+    steps_a, a = trajectory(True)
+    steps_b, b = trajectory(True)
+    assert steps_a == steps_b
+    moved = np.abs(a["v"]).max()
+    assert moved > 0.1  # the flow has started: the comparison is not trivial
+    for name in ("x", "v", "rho"):
+        assert np.array_equal(a[name], b[name]), name

@@ -1,0 +1,31 @@
+"""warpsph: weakly-compressible SPH for free-surface flow on NVIDIA Warp (CPU and CUDA)."""
+
+__version__ = "0.1.0"
+
+import warp as _wp  # noqa: E402
+
+_wp.config.log_level = _wp.LOG_WARNING
+
+from .geometry import Box, Plate, SolidBox, Tank  # noqa: E402
+from .scene import (  # noqa: E402
+    ArtificialViscosity,
+    Fluid,
+    Murnaghan,
+    Scene,
+    SceneError,
+    Translate,
+)
+
+__all__ = [
+    "ArtificialViscosity",
+    "Box",
+    "Fluid",
+    "Murnaghan",
+    "Plate",
+    "Scene",
+    "SceneError",
+    "SolidBox",
+    "Tank",
+    "Translate",
+    "__version__",
+]

@@ -1,0 +1,131 @@
+"""Particle generation on a lattice of spacing dx (cell-centred, so a box of n dx holds n rows).
+
+Shapes return particle positions [m] as an (n, dim) float64 array. The up axis is the last one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _scene_error(option, value, allowed):
+    from .scene import require
+
+    require(False, option, value, allowed)
+
+
+def lattice(lo, hi, dx: float) -> np.ndarray:
+    """Cell-centred lattice filling the box [lo, hi]: points lo + (i + 1/2) dx."""
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    counts = np.floor((hi - lo) / dx + 1e-6).astype(int)
+    axes = [lo[k] + (np.arange(counts[k]) + 0.5) * dx for k in range(len(lo))]
+    grids = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grids], axis=1)
+
+
+class Shape:
+    lo: tuple
+    hi: tuple
+
+    def validate(self, option: str, dim: int) -> None:
+        ok = (
+            len(self.lo) == dim
+            and len(self.hi) == dim
+            and all(a < b for a, b in zip(self.lo, self.hi))
+        )
+        if not ok:
+            _scene_error(option, (self.lo, self.hi), f"lo < hi with {dim} numbers each (m)")
+
+    def points(self, dx: float, layers: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def bounds(self, dx: float, layers: int) -> tuple:
+        pts = self.points(dx, layers)
+        return pts.min(axis=0) - 0.5 * dx, pts.max(axis=0) + 0.5 * dx
+
+
+@dataclass
+class Box(Shape):
+    """A box [lo, hi] filled with particles (fluid block or solid)."""
+
+    lo: tuple
+    hi: tuple
+
+    def points(self, dx: float, layers: int) -> np.ndarray:
+        return lattice(self.lo, self.hi, dx)
+
+
+@dataclass
+class Tank(Shape):
+    """Wall layers (``layers`` of them, ceil(2h/dx) by default) around the inside [lo, hi]:
+    bottom and sides, and the lid unless ``open_top``."""
+
+    lo: tuple
+    hi: tuple
+    open_top: bool = True
+
+    def points(self, dx: float, layers: int) -> np.ndarray:
+        lo = np.asarray(self.lo, dtype=np.float64)
+        hi = np.asarray(self.hi, dtype=np.float64)
+        counts = np.floor((hi - lo) / dx + 1e-6)
+        hi = lo + counts * dx  # the inside as the lattice sees it
+        outer_lo = lo - layers * dx
+        outer_hi = hi + layers * dx
+        if self.open_top:
+            outer_hi[-1] = hi[-1]
+        pts = lattice(outer_lo, outer_hi, dx)
+        inside = np.all((pts > lo) & (pts < hi), axis=1)
+        return pts[~inside]
+
+
+@dataclass
+class Plate(Shape):
+    """A vertical plate normal to x: ``layers`` particle rows from x = ``x`` towards +x,
+    from ``bottom`` to ``top`` (and across ``lo``..``hi`` of the middle axis in 3D)."""
+
+    x: float
+    bottom: float
+    top: float
+    span: tuple | None = None
+
+    @property
+    def lo(self):
+        return (self.x, *(() if self.span is None else (self.span[0],)), self.bottom)
+
+    @property
+    def hi(self):
+        return (self.x + 1e-9, *(() if self.span is None else (self.span[1],)), self.top)
+
+    def validate(self, option: str, dim: int) -> None:
+        if self.top <= self.bottom:
+            _scene_error(f"{option}.top", self.top, f"a height above bottom={self.bottom} m")
+        if (dim == 3) != (self.span is not None):
+            _scene_error(f"{option}.span", self.span, "(lo, hi) in 3D, None in 2D")
+
+    def points(self, dx: float, layers: int) -> np.ndarray:
+        lo = np.asarray(self.lo, dtype=np.float64)
+        hi = np.asarray(self.hi, dtype=np.float64)
+        hi[0] = self.x + layers * dx
+        return lattice(lo, hi, dx)
+
+
+@dataclass
+class SolidBox(Shape):
+    """A solid box [lo, hi] (a column); ``hollow`` keeps only the ``layers`` outermost layers."""
+
+    lo: tuple
+    hi: tuple
+    hollow: bool = True
+
+    def points(self, dx: float, layers: int) -> np.ndarray:
+        pts = lattice(self.lo, self.hi, dx)
+        if not self.hollow:
+            return pts
+        depth = np.minimum(pts - np.asarray(self.lo), np.asarray(self.hi) - pts).min(axis=1)
+        return pts[depth < layers * dx]
+
+
+SHAPES = (Box, Tank, Plate, SolidBox)

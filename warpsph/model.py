@@ -1,0 +1,248 @@
+"""Model: the constants and the compile-time feature set of a scene, plus its initial particles."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import Box
+from .scene import Scene, SceneError, require
+
+FLUID = -1
+
+
+@dataclass(frozen=True)
+class Features:
+    """What a scene compiles. Hashable: one set of compiled kernels per distinct value."""
+
+    dim: int
+    precision: str
+    kernel: str
+    density: str
+    shepard_reinit: bool
+    artificial_viscosity: bool
+    physical_viscosity: bool
+    walls: bool
+    moving_walls: bool
+    force_bodies: bool
+    periodic: tuple
+    gravity: bool
+    gamma_is_seven: bool
+
+
+@dataclass
+class Model:
+    """Constants of a run (host copies, SI) and its initial particles (NumPy, float64)."""
+
+    scene: Scene
+    features: Features
+    constants: dict
+    positions: np.ndarray
+    velocities: np.ndarray
+    densities: np.ndarray
+    bodies: np.ndarray  # FLUID (-1) or index into scene.bodies
+    domain_lo: np.ndarray
+    domain_hi: np.ndarray
+    cell_counts: tuple
+    force_bodies: list  # names of bodies whose force is recorded, in slot order
+
+    @property
+    def particle_count(self) -> int:
+        return len(self.positions)
+
+    @property
+    def fluid_count(self) -> int:
+        return int(np.count_nonzero(self.bodies == FLUID))
+
+
+def build_model(scene: Scene) -> Model:
+    """Validate ``scene``, generate its particles and derive constants and features."""
+    scene.validate()
+    dim, dx = scene.dim, scene.dx
+    fluid = scene.fluid
+    h = scene.smoothing_length
+    layers = scene.wall_layers
+    c0 = fluid.eos.c0
+    gamma = fluid.eos.gamma
+    stiffness = fluid.rest_density * c0**2 / gamma
+    gravity = np.asarray(scene.gravity, dtype=np.float64)
+
+    fluid_parts, density_parts, velocity_parts = [], [], []
+    for k, block in enumerate(scene.fluids):
+        require(
+            isinstance(block.shape, Box), f"fluids[{k}].shape", type(block.shape).__name__, "Box"
+        )
+        pts = block.shape.points(dx, layers)
+        require(
+            len(pts) > 0,
+            f"fluids[{k}].shape",
+            (block.shape.lo, block.shape.hi),
+            f"a box at least dx={dx} m wide on every axis",
+        )
+        fluid_parts.append(pts)
+        density_parts.append(_initial_density(scene, pts, stiffness))
+        velocity_parts.append(np.broadcast_to(block.velocity or (0.0,) * dim, pts.shape))
+    wall_parts, wall_ids = [], []
+    for k, body in enumerate(scene.bodies):
+        pts = body.shape.points(dx, layers)
+        require(
+            len(pts) > 0, f"bodies[{k}].shape", body.name, "a shape holding particles at this dx"
+        )
+        wall_parts.append(pts)
+        wall_ids.append(np.full(len(pts), k, dtype=np.int32))
+
+    fluid_pts = np.concatenate(fluid_parts)
+    wall_pts = np.concatenate(wall_parts) if wall_parts else np.zeros((0, dim))
+    _check_overlap(fluid_pts, wall_pts, dx)
+    positions = np.concatenate([fluid_pts, wall_pts])
+    bodies = np.concatenate([np.full(len(fluid_pts), FLUID, dtype=np.int32), *wall_ids])
+    densities = np.concatenate([*density_parts, np.full(len(wall_pts), fluid.rest_density)])
+    velocities = np.concatenate([*velocity_parts, np.zeros_like(wall_pts)])
+    for k, body in enumerate(scene.bodies):
+        if body.motion is not None and body.motion.start <= 0.0 < body.motion.end:
+            velocities[bodies == k] = body.motion.velocity
+
+    periodic = scene.periodic_axes
+    domain_lo, domain_hi = _domain(scene, positions, h)
+    for k in range(dim):
+        inside = (positions[:, k] >= domain_lo[k]) & (positions[:, k] <= domain_hi[k])
+        require(
+            bool(np.all(inside)),
+            "domain",
+            scene.domain,
+            f"a box holding every particle (axis {k} spans {positions[:, k].min():.4g}.."
+            f"{positions[:, k].max():.4g} m)",
+        )
+    size = domain_hi - domain_lo
+    counts = []
+    for k in range(dim):
+        n = int(math.floor(size[k] / (2.0 * h) + 1e-9))
+        if periodic[k]:
+            require(n >= 3, "periodic", periodic, f"axis {k} at least 3 support radii long (6h)")
+        counts.append(max(n, 1))
+    cells = (*counts, *([1] * (3 - dim)))
+    require(math.prod(cells) <= 2**31 - 2, "domain", scene.domain, "fewer than 2^31 grid cells")
+
+    force_bodies = [b.name for b in scene.bodies if b.record_force]
+    viscosity = fluid.viscosity
+    dt_viscous = (
+        scene.cfl * 0.125 * h * h * fluid.rest_density / viscosity if viscosity > 0 else math.inf
+    )
+    constants = {
+        "smoothing_length": h,
+        "support_radius": 2.0 * h,
+        "kernel_norm": _kernel_norm(scene.kernel, dim, h),
+        "regulariser": 0.01 * h * h,
+        "particle_mass": fluid.rest_density * dx**dim,
+        "rest_density": fluid.rest_density,
+        "eos_stiffness": stiffness,
+        "eos_gamma": gamma,
+        "sound_speed": c0,
+        "av_quadratic": fluid.artificial_viscosity.q1,
+        "av_linear": fluid.artificial_viscosity.q2,
+        "dynamic_viscosity": viscosity,
+        "gravity": gravity,
+        "domain_lo": domain_lo,
+        "domain_hi": domain_hi,
+        "domain_size": size,
+        "inv_cell_size": np.array([counts[k] / size[k] for k in range(dim)]),
+        "cell_counts": cells,
+        "cell_count": math.prod(cells),
+        "cfl": scene.cfl,
+        "dt_viscous": dt_viscous,
+        "shepard_interval": max(scene.shepard_interval, 1),
+        "force_body_count": len(force_bodies),
+    }
+    features = Features(
+        dim=dim,
+        precision=scene.precision,
+        kernel=scene.kernel,
+        density=scene.density,
+        shepard_reinit=scene.density == "continuity" and scene.shepard_interval > 0,
+        artificial_viscosity=fluid.artificial_viscosity.active,
+        physical_viscosity=viscosity > 0.0,
+        walls=len(wall_pts) > 0,
+        moving_walls=any(b.motion is not None for b in scene.bodies),
+        force_bodies=len(force_bodies) > 0,
+        periodic=tuple(bool(p) for p in periodic) + (False,) * (3 - dim),
+        gravity=bool(np.any(gravity != 0.0)),
+        gamma_is_seven=gamma == 7.0,
+    )
+    return Model(
+        scene,
+        features,
+        constants,
+        positions,
+        velocities,
+        densities,
+        bodies,
+        domain_lo,
+        domain_hi,
+        cells,
+        force_bodies,
+    )
+
+
+def _kernel_norm(kernel: str, dim: int, h: float) -> float:
+    from .kernels.smoothing import kernel_normalisation
+
+    return kernel_normalisation(kernel, dim, h)
+
+
+def _initial_density(scene: Scene, pts: np.ndarray, stiffness: float) -> np.ndarray:
+    """Hydrostatic density below the block's top (exact for the Murnaghan EOS), or rho0.
+
+    dp/dz = -rho g with p(rho) Murnaghan gives
+    rho = rho0 [1 + (gamma - 1) rho0 g d / (gamma k0)]^(1 / (gamma - 1)), d the depth.
+    """
+    fluid = scene.fluid
+    rho0, gamma = fluid.rest_density, fluid.eos.gamma
+    g = np.asarray(scene.gravity, dtype=np.float64)
+    g_norm = float(np.linalg.norm(g))
+    if not scene.hydrostatic_init or g_norm == 0.0:
+        return np.full(len(pts), rho0)
+    up = -g / g_norm
+    height = pts @ up
+    depth = height.max() + 0.5 * scene.dx - height
+    if gamma == 1.0:
+        return rho0 * np.exp(rho0 * g_norm * depth / stiffness)
+    base = 1.0 + (gamma - 1.0) * rho0 * g_norm * depth / (gamma * stiffness)
+    return rho0 * base ** (1.0 / (gamma - 1.0))
+
+
+def _domain(scene: Scene, positions: np.ndarray, h: float):
+    if scene.domain is not None:
+        return (
+            np.asarray(scene.domain[0], dtype=np.float64),
+            np.asarray(scene.domain[1], dtype=np.float64),
+        )
+    lo = positions.min(axis=0) - 0.5 * scene.dx
+    hi = positions.max(axis=0) + 0.5 * scene.dx
+    for body in scene.bodies:
+        if body.motion is not None:
+            shift = np.asarray(body.motion.displacement(scene.end_time))
+            pts = body.shape.points(scene.dx, scene.wall_layers) + shift
+            lo = np.minimum(lo, pts.min(axis=0) - 0.5 * scene.dx)
+            hi = np.maximum(hi, pts.max(axis=0) + 0.5 * scene.dx)
+    margin = 2.0 * h
+    lo, hi = lo - margin, hi + margin
+    hi[-1] += 0.5 * (hi[-1] - lo[-1])  # head room for splashes
+    return lo, hi
+
+
+def _check_overlap(fluid_pts: np.ndarray, wall_pts: np.ndarray, dx: float) -> None:
+    """Fail if a fluid particle sits on a wall particle (closer than dx/2)."""
+    if len(wall_pts) == 0:
+        return
+    keys = {tuple(k) for k in np.floor(wall_pts / dx).astype(np.int64)}
+    fluid_keys = np.floor(fluid_pts / dx).astype(np.int64)
+    hits = [i for i, k in enumerate(map(tuple, fluid_keys)) if k in keys]
+    for i in hits:
+        near = np.linalg.norm(wall_pts - fluid_pts[i], axis=1).min()
+        if near < 0.5 * dx:
+            raise SceneError(
+                f"fluids: particle at {tuple(np.round(fluid_pts[i], 6))} lies inside a wall "
+                f"(distance {near:.3g} m < dx/2); allowed: fluid blocks clear of every body"
+            )

@@ -1,0 +1,148 @@
+"""Run a scene: model, solver, recorder, progress line and summary."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .model import build_model
+from .recorder import Recorder
+from .scene import Scene
+from .solver import SimulationError, Solver
+
+
+@dataclass
+class RunResult:
+    path: str | None
+    device: str
+    particles: int
+    fluid_particles: int
+    steps: int
+    final_time: float
+    wall_seconds: float
+    compile_seconds: float
+    particle_steps_per_second: float
+    max_speed: float
+    max_density_deviation: float
+    lost: int
+
+    def summary_line(self) -> str:
+        return (
+            f"{self.particles} particles ({self.fluid_particles} fluid), {self.steps} steps to "
+            f"t = {self.final_time:.4g} s in {self.wall_seconds:.2f} s on {self.device} "
+            f"(+{self.compile_seconds:.1f} s compile): "
+            f"{self.particle_steps_per_second:.3g} particle-steps/s"
+        )
+
+
+class Progress:
+    """One status line on stderr: simulated time, dt, particle-steps/s and ETA."""
+
+    def __init__(self, end_time: float, particles: int, stream=sys.stderr, enabled=True):
+        self.end_time, self.particles, self.stream = end_time, particles, stream
+        self.enabled = enabled
+        self.start = time.perf_counter()
+
+    def update(self, t: float, dt: float, steps: int) -> None:
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        rate = self.particles * steps / elapsed if elapsed > 0 else 0.0
+        fraction = min(t / self.end_time, 1.0)
+        eta = elapsed * (1.0 - fraction) / fraction if fraction > 0 else math.inf
+        bar = "#" * int(20 * fraction)
+        eta_text = time.strftime("%H:%M:%S", time.gmtime(eta)) if math.isfinite(eta) else "--:--:--"
+        self.stream.write(
+            f"\r[{bar:<20}] t={t:.4f}/{self.end_time:.4g} s  dt={dt:.2e} s  "
+            f"{rate:.3g} p-steps/s  ETA {eta_text} "
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def output_times(scene: Scene) -> list:
+    count = max(1, math.ceil(scene.end_time / scene.output_interval - 1e-9))
+    return [min((k + 1) * scene.output_interval, scene.end_time) for k in range(count)]
+
+
+def run(
+    scene: Scene,
+    out: str | Path | None = None,
+    device: str = "cpu",
+    quiet: bool = False,
+    use_graph: bool = True,
+    write_frames: bool = True,
+) -> RunResult:
+    """Run ``scene`` to its end time; write ``out`` (an .h5 path) if given.
+
+    Raises ``SimulationError`` (after keeping every frame already written) if the run goes
+    non-finite.
+    """
+    model = build_model(scene)
+    solver = Solver(model, device=device, use_graph=use_graph)
+    compile_seconds = solver.prepare()
+    recorder = None
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        recorder = Recorder(out, scene, solver.device, model.particle_count, model.force_bodies)
+        if write_frames:
+            recorder.write_frame(0.0, 0, solver.fields())
+    progress = Progress(scene.end_time, model.particle_count, enabled=not quiet)
+    c0 = model.constants["sound_speed"]
+    warned = False
+    start = time.perf_counter()
+    try:
+        for target in output_times(scene):
+            solver.advance_to(target)
+            stats = solver.statistics()
+            if recorder is not None:
+                recorder.append_forces(*solver.take_force_series())
+            if solver.halted:
+                raise SimulationError(
+                    f"non-finite state at t = {solver.time:.6g} s, step {solver.steps} "
+                    f"({stats['nonfinite']} fluid particles; last max |v| = "
+                    f"{stats['max_speed']:.3g} m/s, c0 = {c0:.3g} m/s): lower cfl (now "
+                    f"{scene.cfl}), raise sound_speed, or raise q1/q2; frames up to the previous "
+                    f"output are kept"
+                )
+            if recorder is not None and write_frames:
+                recorder.write_frame(solver.time, solver.steps, solver.fields())
+            if not warned and stats["max_speed"] > 0.1 * c0:
+                warned = True
+                progress.close()
+                print(
+                    f"warning: max |v| = {stats['max_speed']:.3g} m/s exceeds c0/10 = "
+                    f"{0.1 * c0:.3g} m/s: compressibility errors grow; raise sound_speed or "
+                    f"max_speed",
+                    file=sys.stderr,
+                )
+            progress.update(solver.time, stats["dt"], solver.steps)
+    finally:
+        progress.close()
+        wall = time.perf_counter() - start
+        stats = solver.statistics()
+        result = RunResult(
+            path=str(out) if out is not None else None,
+            device=solver.device,
+            particles=model.particle_count,
+            fluid_particles=model.fluid_count,
+            steps=solver.steps,
+            final_time=solver.time,
+            wall_seconds=wall,
+            compile_seconds=compile_seconds,
+            particle_steps_per_second=model.particle_count * solver.steps / wall if wall else 0.0,
+            max_speed=stats["max_speed"],
+            max_density_deviation=stats["max_density_deviation"],
+            lost=stats["lost"],
+        )
+        if recorder is not None:
+            recorder.write_summary(asdict(result))
+            recorder.close()
+    return result

@@ -1,0 +1,432 @@
+"""Scene description: typed, validated, serialisable to JSON. All quantities SI.
+
+A scene reads like a problem statement: geometry, material, numerical options, end time. It is
+validated before any kernel is built; every error is one line naming the option, the value and
+what is allowed (``SceneError``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+
+from .geometry import SHAPES, Box, Shape
+
+KERNELS = ("wendland_c2", "cubic_spline")
+DENSITY_MODES = ("continuity", "shepard", "summation")
+PRECISIONS = ("float32", "float64")
+
+
+class SceneError(ValueError):
+    """A scene option out of range: the message names option, value and allowed range."""
+
+
+def require(condition: bool, option: str, value, allowed: str) -> None:
+    """Raise ``SceneError("option=value: allowed ...")`` unless ``condition``."""
+    if not condition:
+        raise SceneError(f"{option}={value!r}: allowed {allowed}")
+
+
+def _finite(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@dataclass
+class Murnaghan:
+    """Murnaghan ("Tait") EOS p = k0[(rho/rho0)^gamma - 1], k0 = rho0 c0^2 / gamma.
+
+    Give ``sound_speed`` (c0 [m/s]) or ``max_speed`` (expected v_max [m/s]; c0 = 10 v_max, the
+    LS-DYNA paper's c0 >= 10 v_max criterion), not both.
+    """
+
+    gamma: float = 7.0
+    sound_speed: float | None = None
+    max_speed: float | None = None
+
+    @property
+    def c0(self) -> float:
+        return self.sound_speed if self.sound_speed is not None else 10.0 * self.max_speed
+
+    def validate(self, prefix: str) -> None:
+        require(
+            _finite(self.gamma) and 1.0 <= self.gamma <= 15.0,
+            f"{prefix}gamma",
+            self.gamma,
+            "a number in [1, 15]",
+        )
+        given = (self.sound_speed is not None) + (self.max_speed is not None)
+        require(
+            given == 1,
+            f"{prefix}sound_speed/max_speed",
+            (self.sound_speed, self.max_speed),
+            "exactly one of the two",
+        )
+        for name in ("sound_speed", "max_speed"):
+            value = getattr(self, name)
+            if value is not None:
+                require(
+                    _finite(value) and 0.0 < value <= 1.0e5,
+                    f"{prefix}{name}",
+                    value,
+                    "a number in (0, 1e5] m/s",
+                )
+
+
+@dataclass
+class ArtificialViscosity:
+    """Pi_ij = (-Q2 c_ij mu_ij + Q1 mu_ij^2) / rho_ij (LS-DYNA naming: Q1 quadratic, Q2 linear).
+
+    Monaghan's (alpha, beta) are (Q2, Q1). The paper recommends Q1 in [0.01, 0.1], Q2 ~ 0 for
+    fluids, larger values for violent impact-like flows.
+    """
+
+    q1: float = 0.05
+    q2: float = 0.0
+
+    def validate(self, prefix: str) -> None:
+        for name in ("q1", "q2"):
+            value = getattr(self, name)
+            require(
+                _finite(value) and 0.0 <= value <= 10.0,
+                f"{prefix}{name}",
+                value,
+                "a number in [0, 10]",
+            )
+
+    @property
+    def active(self) -> bool:
+        return self.q1 > 0.0 or self.q2 > 0.0
+
+
+@dataclass
+class Fluid:
+    """A Newtonian weakly-compressible liquid ("MAT_NULL"): rest density [kg/m^3], dynamic
+    viscosity mu [Pa s] (Morris 1997 laminar term; 0 leaves it out), EOS and artificial viscosity.
+    """
+
+    rest_density: float = 1000.0
+    viscosity: float = 0.0
+    eos: Murnaghan = field(default_factory=lambda: Murnaghan(max_speed=1.0))
+    artificial_viscosity: ArtificialViscosity = field(default_factory=ArtificialViscosity)
+
+    def validate(self, prefix: str = "") -> None:
+        require(
+            _finite(self.rest_density) and 1.0 <= self.rest_density <= 1.0e5,
+            f"{prefix}rest_density",
+            self.rest_density,
+            "a number in [1, 1e5] kg/m^3",
+        )
+        require(
+            _finite(self.viscosity) and 0.0 <= self.viscosity <= 1.0e3,
+            f"{prefix}viscosity",
+            self.viscosity,
+            "a number in [0, 1e3] Pa s",
+        )
+        self.eos.validate(prefix)
+        self.artificial_viscosity.validate(prefix)
+
+
+@dataclass
+class Translate:
+    """Prescribed motion: constant velocity [m/s] for start <= t < end [s], at rest otherwise."""
+
+    velocity: tuple
+    start: float = 0.0
+    end: float = math.inf
+
+    def displacement(self, t: float) -> tuple:
+        moving = max(0.0, min(t, self.end) - self.start)
+        return tuple(v * moving for v in self.velocity)
+
+
+@dataclass
+class Body:
+    """A wall or structure made of boundary particles (Adami 2012 generalized wall)."""
+
+    name: str
+    shape: Shape
+    motion: Translate | None = None
+    record_force: bool = False
+
+
+@dataclass
+class FluidBlock:
+    """A block of fluid particles with a uniform initial velocity [m/s] (None: at rest)."""
+
+    fluid: Fluid
+    shape: Shape
+    velocity: tuple | None = None
+
+
+@dataclass
+class Scene:
+    """Everything a run needs. Lengths [m], times [s], gravity [m/s^2].
+
+    dim: 2 or 3. dx: lattice spacing. kernel: "wendland_c2" or "cubic_spline". smoothing_ratio:
+    h/dx (None: 1.3 for Wendland, 1.2 for cubic). density: "continuity" (with Shepard
+    re-initialisation every ``shepard_interval`` steps; 0 = never), "shepard" (Shepard-normalised
+    summation every step) or "summation" (plain, for verification). cfl: factor C of the step.
+    domain: (lo, hi) box; particles leaving it are flagged and excluded (None: fitted around the
+    particles and the prescribed motions). periodic: per axis. hydrostatic_init: start each fluid
+    block with the hydrostatic density of its own depth below its top.
+    """
+
+    dim: int = 2
+    dx: float = 0.01
+    end_time: float = 1.0
+    output_interval: float = 0.01
+    gravity: tuple = (0.0, -9.81)
+    kernel: str = "wendland_c2"
+    smoothing_ratio: float | None = None
+    density: str = "continuity"
+    shepard_interval: int = 30
+    cfl: float = 0.25
+    precision: str = "float32"
+    domain: tuple | None = None
+    periodic: tuple | None = None
+    hydrostatic_init: bool = True
+    fluids: list = field(default_factory=list)
+    bodies: list = field(default_factory=list)
+
+    # -- building ---------------------------------------------------------------------------
+    def add_fluid(self, fluid: Fluid, shape: Shape, velocity: tuple | None = None) -> Scene:
+        self.fluids.append(FluidBlock(fluid, shape, velocity))
+        return self
+
+    def add_walls(self, shape: Shape, name: str = "walls") -> Scene:
+        return self.add_wall(shape, name=name)
+
+    def add_wall(
+        self, shape: Shape, name: str, motion: Translate | None = None, record_force: bool = False
+    ) -> Scene:
+        self.bodies.append(Body(name, shape, motion, record_force))
+        return self
+
+    # -- derived -----------------------------------------------------------------------------
+    @property
+    def fluid(self) -> Fluid:
+        """The scene's material (all fluid blocks share one)."""
+        return self.fluids[0].fluid
+
+    @property
+    def smoothing_length(self) -> float:
+        ratio = self.smoothing_ratio
+        if ratio is None:
+            ratio = {"wendland_c2": 1.3, "cubic_spline": 1.2}[self.kernel]
+        return ratio * self.dx
+
+    @property
+    def wall_layers(self) -> int:
+        """Boundary particle layers: ceil(2h/dx)."""
+        return math.ceil(2.0 * self.smoothing_length / self.dx - 1e-9)
+
+    @property
+    def periodic_axes(self) -> tuple:
+        return tuple(self.periodic) if self.periodic is not None else (False,) * self.dim
+
+    # -- validation ---------------------------------------------------------------------------
+    def validate(self) -> Scene:
+        require(self.dim in (2, 3), "dim", self.dim, "2 or 3")
+        require(
+            _finite(self.dx) and 1e-6 <= self.dx <= 10.0, "dx", self.dx, "a number in [1e-6, 10] m"
+        )
+        require(
+            _finite(self.end_time) and 0.0 < self.end_time <= 1e6,
+            "end_time",
+            self.end_time,
+            "a number in (0, 1e6] s",
+        )
+        require(
+            _finite(self.output_interval) and 0.0 < self.output_interval,
+            "output_interval",
+            self.output_interval,
+            "a number > 0 s",
+        )
+        require(self.kernel in KERNELS, "kernel", self.kernel, " or ".join(KERNELS))
+        if self.smoothing_ratio is not None:
+            require(
+                _finite(self.smoothing_ratio) and 1.0 <= self.smoothing_ratio <= 2.0,
+                "smoothing_ratio",
+                self.smoothing_ratio,
+                "a number in [1, 2] (h/dx)",
+            )
+        require(self.density in DENSITY_MODES, "density", self.density, " or ".join(DENSITY_MODES))
+        require(
+            isinstance(self.shepard_interval, int) and 0 <= self.shepard_interval <= 10000,
+            "shepard_interval",
+            self.shepard_interval,
+            "an integer in [0, 10000] (0: never)",
+        )
+        require(_finite(self.cfl) and 0.0 < self.cfl <= 1.0, "cfl", self.cfl, "a number in (0, 1]")
+        require(self.precision in PRECISIONS, "precision", self.precision, " or ".join(PRECISIONS))
+        require(
+            len(self.gravity) == self.dim and all(_finite(g) for g in self.gravity),
+            "gravity",
+            self.gravity,
+            f"{self.dim} finite numbers (m/s^2)",
+        )
+        if self.periodic is not None:
+            require(
+                len(self.periodic) == self.dim, "periodic", self.periodic, f"{self.dim} booleans"
+            )
+        if self.domain is not None:
+            lo, hi = self.domain
+            require(
+                len(lo) == self.dim and len(hi) == self.dim and all(a < b for a, b in zip(lo, hi)),
+                "domain",
+                self.domain,
+                f"(lo, hi) with {self.dim} numbers each and lo < hi",
+            )
+        require(len(self.fluids) > 0, "fluids", len(self.fluids), "at least one fluid block")
+        first = self.fluids[0].fluid
+        for k, block in enumerate(self.fluids):
+            block.fluid.validate(prefix="" if k == 0 else f"fluids[{k}].")
+            require(
+                block.fluid == first,
+                f"fluids[{k}]",
+                "a second material",
+                "one material per scene (all fluid blocks share the first block's Fluid)",
+            )
+            block.shape.validate(f"fluids[{k}].shape", self.dim)
+            if block.velocity is not None:
+                require(
+                    len(block.velocity) == self.dim and all(_finite(v) for v in block.velocity),
+                    f"fluids[{k}].velocity",
+                    block.velocity,
+                    f"{self.dim} finite numbers (m/s)",
+                )
+        names = [b.name for b in self.bodies]
+        for k, body in enumerate(self.bodies):
+            require(names.count(body.name) == 1, f"bodies[{k}].name", body.name, "a unique name")
+            body.shape.validate(f"bodies[{k}].shape", self.dim)
+            if body.motion is not None:
+                require(
+                    len(body.motion.velocity) == self.dim,
+                    f"bodies[{k}].motion.velocity",
+                    body.motion.velocity,
+                    f"{self.dim} numbers (m/s)",
+                )
+        return self
+
+    # -- overrides ----------------------------------------------------------------------------
+    SETTABLE = (
+        "dx",
+        "end_time",
+        "output_interval",
+        "kernel",
+        "smoothing_ratio",
+        "density",
+        "shepard_interval",
+        "cfl",
+        "precision",
+        "hydrostatic_init",
+    )
+    MATERIAL = {
+        "rest_density": (),
+        "viscosity": (),
+        "gamma": ("eos",),
+        "sound_speed": ("eos",),
+        "max_speed": ("eos",),
+        "q1": ("artificial_viscosity",),
+        "q2": ("artificial_viscosity",),
+    }
+
+    def set(self, key: str, text: str) -> Scene:
+        """Apply a ``--set key=value`` override (scene option or material property)."""
+        if key in self.SETTABLE:
+            setattr(self, key, _parse(key, text, getattr(self, key)))
+        elif key in self.MATERIAL:
+            for block in self.fluids:
+                target = block.fluid
+                for attr in self.MATERIAL[key]:
+                    target = getattr(target, attr)
+                setattr(target, key, _parse(key, text, getattr(target, key)))
+                if key == "sound_speed":
+                    block.fluid.eos.max_speed = None
+                elif key == "max_speed":
+                    block.fluid.eos.sound_speed = None
+        else:
+            allowed = ", ".join(self.SETTABLE + tuple(self.MATERIAL))
+            raise SceneError(f"--set {key}={text}: unknown option; allowed {allowed}")
+        return self
+
+    # -- serialisation ------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return _encode(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> Scene:
+        return _decode(json.loads(text))
+
+
+def _parse(key: str, text: str, current):
+    """Parse ``text`` for option ``key`` with the type of its current value."""
+    try:
+        if isinstance(current, bool):
+            require(text.lower() in ("true", "false", "1", "0"), key, text, "true or false")
+            return text.lower() in ("true", "1")
+        if isinstance(current, int):
+            return int(text)
+        if isinstance(current, float) or current is None:
+            if key in ("kernel", "density", "precision"):
+                return text
+            return float(text)
+    except ValueError:
+        raise SceneError(f"{key}={text!r}: allowed a number") from None
+    return text
+
+
+_TYPES = {
+    cls.__name__: cls
+    for cls in (Scene, Fluid, Murnaghan, ArtificialViscosity, Translate, Body, FluidBlock, *SHAPES)
+}
+
+
+def _encode(value):
+    if dataclasses.is_dataclass(value):
+        out = {"type": type(value).__name__}
+        for f in dataclasses.fields(value):
+            out[f.name] = _encode(getattr(value, f.name))
+        return out
+    if isinstance(value, (list, tuple)):
+        return [_encode(v) for v in value]
+    if isinstance(value, float) and math.isinf(value):
+        return "inf"
+    return value
+
+
+def _decode(value):
+    if isinstance(value, dict):
+        cls = _TYPES[value["type"]]
+        kwargs = {k: _decode(v) for k, v in value.items() if k != "type"}
+        for f in dataclasses.fields(cls):
+            if isinstance(kwargs.get(f.name), list) and f.name not in ("fluids", "bodies"):
+                kwargs[f.name] = _tuples(kwargs[f.name])
+        return cls(**kwargs)
+    if isinstance(value, list):
+        return [_decode(v) for v in value]
+    if value == "inf":
+        return math.inf
+    return value
+
+
+def _tuples(value):
+    return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
+
+
+__all__ = [
+    "ArtificialViscosity",
+    "Body",
+    "Box",
+    "Fluid",
+    "Murnaghan",
+    "Scene",
+    "SceneError",
+    "Translate",
+    "require",
+]

@@ -1,0 +1,281 @@
+"""Solver: device arrays for two states, the captured step graphs and the host-side loop.
+
+A step reads one state and writes the other: the grid sort gathers state A into state B in cell
+order, and every later pass of the step works on B. Two graphs are captured, A->B and B->A, and
+replayed alternately. dt, the time and the output target live in device arrays, so the graphs
+stay valid while dt changes; the host reads them only between batches of replays.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import warp as wp
+
+from .kernels import step_kernels
+from .kernels.types import (
+    DT,
+    DT_STABLE,
+    HALTED,
+    SERIES_ROWS,
+    STAT_COUNT,
+    STAT_LOST,
+    STAT_MAX_DENSITY_DEVIATION,
+    STAT_MAX_SPEED,
+    STAT_MIN_DT,
+    STAT_NONFINITE,
+    STEP,
+    TIME,
+    scalar_types,
+    state_fields,
+)
+from .model import Model
+
+SERIES_CAPACITY = 4096
+"""Steps between two host reads at most (rows of the on-device force series buffer)."""
+
+
+class SimulationError(RuntimeError):
+    """The run became unphysical; the message says where and what to change."""
+
+
+def resolve_device(name: str | None) -> str:
+    """'cpu', 'cuda' or 'cuda:N' -> a Warp device name; fails clearly where it is absent."""
+    wp.init()
+    name = name or "cpu"
+    if name == "cuda":
+        name = "cuda:0"
+    available = [str(d) for d in wp.get_devices()]
+    if name not in available:
+        raise ValueError(f"--device={name}: allowed {' or '.join(available)}")
+    return name
+
+
+class Solver:
+    """Runs a model on a device. ``use_graph=False`` launches every kernel from Python instead
+    (same kernels, same order: for verification)."""
+
+    def __init__(self, model: Model, device: str = "cpu", use_graph: bool = True):
+        self.model = model
+        self.device = resolve_device(device)
+        self.use_graph = use_graph
+        features = model.features
+        self.kernels = step_kernels(features)
+        n = model.particle_count
+        self.particle_count = n
+        real, vec = scalar_types(features.dim, features.precision)
+        self.real, self.vec = real, vec
+        k = self.kernels
+        with wp.ScopedDevice(self.device):
+            self.params = self._params(k.Params, n)
+            self.states = [self._state(k.State, initial=True), self._state(k.State, initial=False)]
+            self.scratch = self._scratch(k.Scratch, n)
+            self.clock = wp.zeros(4, dtype=wp.float64)
+            self.counters = wp.zeros(4, dtype=wp.int32)
+            self.stats = wp.zeros(STAT_COUNT, dtype=wp.float64)
+        self.current = 0  # index of the state holding the latest step
+        self.graphs = [None, None]
+        self.compile_seconds = 0.0
+        self._series_rows = []
+
+    # -- allocation -------------------------------------------------------------------------
+    def _params(self, Params, n):
+        c = self.model.constants
+        p = Params()
+        dim = self.model.features.dim
+        for name, value in c.items():
+            if name in ("gravity", "domain_lo", "domain_hi", "domain_size", "inv_cell_size"):
+                setattr(p, name, self.vec(*[float(v) for v in value[:dim]]))
+            elif name == "cell_counts":
+                p.cell_counts = wp.vec3i(*value)
+            else:
+                setattr(p, name, value)
+        block = n if self.device == "cpu" else 256
+        p.block_size = max(block, 1)
+        p.block_count = math.ceil(n / p.block_size)
+        p.series_capacity = SERIES_CAPACITY
+        return p
+
+    def _state(self, State, initial: bool):
+        m = self.model
+        s = State()
+        n = m.particle_count
+        fields = state_fields(m.features)
+        initial_values = {
+            "x": m.positions,
+            "v": m.velocities,
+            "rho": m.densities,
+            "body": m.bodies,
+            "id": np.arange(n, dtype=np.int32),
+        }
+        for name, annotation in fields.items():
+            dtype = annotation.dtype
+            if initial and name in initial_values:
+                data = initial_values[name]
+                np_dtype = np.int32 if dtype == wp.int32 else wp.dtype_to_numpy(self.real)
+                setattr(s, name, wp.array(np.ascontiguousarray(data, dtype=np_dtype), dtype=dtype))
+            else:
+                setattr(s, name, wp.zeros(n, dtype=dtype))
+        return s
+
+    def _scratch(self, Scratch, n):
+        m = self.model
+        p = self.params
+        w = Scratch()
+        sizes = {
+            "sort_keys": 2 * n,
+            "sort_index": 2 * n,
+            "cell_start": m.constants["cell_count"] + 1,
+            "block_force": p.block_count * max(p.force_body_count, 1),
+            "series_time": SERIES_CAPACITY,
+            "series_force": SERIES_CAPACITY * max(p.force_body_count, 1) * m.features.dim,
+        }
+        for name in (
+            "block_min_dt",
+            "block_max_speed",
+            "block_max_density_deviation",
+            "block_nonfinite",
+            "block_lost",
+        ):
+            sizes[name] = p.block_count
+        bodies = m.scene.bodies
+        for name, annotation in Scratch.vars.items():
+            dtype = annotation.type.dtype
+            if name == "body_velocity":
+                value = [
+                    tuple(b.motion.velocity) if b.motion else (0.0,) * m.features.dim
+                    for b in bodies
+                ]
+                w.body_velocity = wp.array(
+                    np.array(value, dtype=wp.dtype_to_numpy(self.real)), dtype=dtype
+                )
+            elif name == "body_window":
+                value = [(b.motion.start, b.motion.end) if b.motion else (0.0, 0.0) for b in bodies]
+                w.body_window = wp.array(np.array(value, dtype=np.float64), dtype=dtype)
+            elif name == "body_force_slot":
+                slots = [m.force_bodies.index(b.name) if b.record_force else -1 for b in bodies]
+                w.body_force_slot = wp.array(np.array(slots, dtype=np.int32), dtype=dtype)
+            else:
+                setattr(w, name, wp.zeros(sizes.get(name, n), dtype=dtype))
+        return w
+
+    # -- the step ---------------------------------------------------------------------------
+    def _launch_step(self, src, dst):
+        k, p, w, n = self.kernels, self.params, self.scratch, self.particle_count
+        clock = self.clock
+        wp.launch(k.advance, n, inputs=[src, w, p, clock])
+        wp.launch(k.cell_keys, n, inputs=[src, w, p])
+        wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n)
+        wp.launch(k.reorder, n, inputs=[src, dst, w])
+        wp.launch(k.cell_ranges, n, inputs=[w, n, p.cell_count])
+        wp.launch(k.density_pass, n, inputs=[dst, w, p, clock, self.counters])
+        wp.launch(k.accept_density, n, inputs=[dst, w])
+        if k.wall_state is not None:
+            wp.launch(k.wall_state, n, inputs=[dst, w, p, clock])
+        wp.launch(k.interaction, n, inputs=[dst, w, p, clock])
+        wp.launch(k.finish, p.block_count, inputs=[dst, w, p, clock])
+        wp.launch(k.advance_clock, 1, inputs=[w, p, clock, self.counters, self.stats])
+
+    def _replay(self, count: int):
+        for _ in range(count):
+            src, dst = self.current, 1 - self.current
+            if self.use_graph:
+                wp.capture_launch(self.graphs[src])
+            else:
+                self._launch_step(self.states[src], self.states[dst])
+            self.current = dst
+
+    def prepare(self) -> float:
+        """Compile the kernels and capture the two step graphs; returns the seconds it took."""
+        start = time.perf_counter()
+        with wp.ScopedDevice(self.device):
+            for module in self.kernels.modules():
+                module.load(self.device)
+            w = self.scratch
+            wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, self.particle_count)
+            if self.use_graph:
+                for src in (0, 1):
+                    with wp.ScopedCapture(device=self.device) as capture:
+                        self._launch_step(self.states[src], self.states[1 - src])
+                    self.graphs[src] = capture.graph
+        wp.synchronize_device(self.device)
+        self.compile_seconds = time.perf_counter() - start
+        return self.compile_seconds
+
+    def advance_to(self, target: float) -> None:
+        """Step until the simulated time equals ``target`` exactly (or the run halts)."""
+        with wp.ScopedDevice(self.device):
+            wp.launch(self.kernels.set_target, 1, inputs=[self.clock, self.counters, float(target)])
+            while True:
+                clock = self.clock.numpy()
+                t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
+                if t >= target or self.counters.numpy()[HALTED]:
+                    break
+                estimate = 1 if dt <= 0.0 else math.ceil((target - t) / max(dt, stable) - 1e-9)
+                self._replay(int(min(max(estimate, 1), SERIES_CAPACITY - 1)))
+                self._drain_series()
+
+    def _drain_series(self) -> None:
+        if not self.model.force_bodies:
+            return
+        rows = int(self.counters.numpy()[SERIES_ROWS])
+        if rows == 0:
+            return
+        w = self.scratch
+        times = w.series_time.numpy()[:rows].copy()
+        nb, dim = len(self.model.force_bodies), self.model.features.dim
+        forces = w.series_force.numpy()[: rows * nb * dim].reshape(rows, nb, dim).copy()
+        self._series_rows.append((times, forces))
+        self.counters.assign(self._with_series_reset())
+
+    def _with_series_reset(self):
+        counters = self.counters.numpy()
+        counters[SERIES_ROWS] = 0
+        return counters
+
+    def take_force_series(self):
+        """(times [s], forces [N] of shape (rows, bodies, dim)) recorded since the last call."""
+        if not self._series_rows:
+            nb, dim = len(self.model.force_bodies), self.model.features.dim
+            return np.zeros(0), np.zeros((0, nb, dim))
+        times = np.concatenate([r[0] for r in self._series_rows])
+        forces = np.concatenate([r[1] for r in self._series_rows])
+        self._series_rows = []
+        return times, forces
+
+    # -- reading ------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return float(self.clock.numpy()[TIME])
+
+    @property
+    def steps(self) -> int:
+        return int(self.counters.numpy()[STEP])
+
+    @property
+    def halted(self) -> bool:
+        return bool(self.counters.numpy()[HALTED])
+
+    def statistics(self) -> dict:
+        s = self.stats.numpy()
+        clock = self.clock.numpy()
+        return {
+            "max_speed": float(s[STAT_MAX_SPEED]),
+            "max_density_deviation": float(s[STAT_MAX_DENSITY_DEVIATION]),
+            "min_particle_dt": float(s[STAT_MIN_DT]),
+            "nonfinite": int(s[STAT_NONFINITE]),
+            "lost": int(s[STAT_LOST]),
+            "dt": float(clock[DT_STABLE]),
+        }
+
+    def fields(self) -> dict:
+        """The latest state as NumPy arrays in particle-id order, with pressure p [Pa]."""
+        s = self.states[self.current]
+        order = np.argsort(s.id.numpy(), kind="stable")
+        out = {name: getattr(s, name).numpy()[order] for name in ("x", "v", "rho", "body", "id")}
+        c = self.model.constants
+        ratio = out["rho"].astype(np.float64) / c["rest_density"]
+        out["p"] = c["eos_stiffness"] * (ratio ** c["eos_gamma"] - 1.0)
+        return out
