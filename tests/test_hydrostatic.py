@@ -66,9 +66,11 @@ def check_tank(tmp_path, dim, dx, depth, width, end_time, ratio, tolerance, devi
         dx=dx,
     )
     model = build_model(scene)
+    # the lattice fills whole rows: the free surface is at the top row + dx/2
+    surface = model.positions[model.bodies == -1, -1].max() + 0.5 * dx
     out = tmp_path / "tank.h5"
     result = run(scene, out=out, device=device, quiet=True)
-    fluid_err, wall_err, last = averaged_profile(out, depth, dim, 0.5 * end_time)
+    fluid_err, wall_err, last = averaged_profile(out, surface, dim, 0.5 * end_time)
     assert np.abs(fluid_err).max() < tolerance, fluid_err
     assert abs(wall_err) < tolerance, wall_err
     # nothing crosses a wall, nothing is lost, mass (particle count x constant mass) is kept
@@ -102,6 +104,6 @@ def test_hydrostatic_tank_2d_default_smoothing_ratio(tmp_path, device):
     check_tank(tmp_path, 2, 0.02, 0.5, 0.5, 1.0, 1.3, 0.04, device)
 
 
-@pytest.mark.parametrize("dx", [0.05])
+@pytest.mark.parametrize("dx", [0.025])
 def test_hydrostatic_tank_3d(tmp_path, dx, device):
-    check_tank(tmp_path, 3, dx, 0.5, 0.3, 0.6, 1.5, 0.02, device)
+    check_tank(tmp_path, 3, dx, 0.5, 0.15, 0.6, 1.5, 0.02, device)
