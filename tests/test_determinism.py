@@ -32,3 +32,20 @@ def test_two_cpu_runs_are_bit_identical():
     assert moved > 0.1  # the flow has started: the comparison is not trivial
     for name in ("x", "v", "rho"):
         assert np.array_equal(a[name], b[name]), name
+
+
+def test_float64_build_runs_and_agrees_with_float32(device):
+    """The float64 closure types compile and integrate the same flow (to round-off growth)."""
+
+    def run_with(precision):
+        scene = build_scene("dam_break_wet_2d", [f"precision={precision}"], dx=0.009, t_end=0.03)
+        solver = Solver(build_model(scene), device=device)
+        solver.prepare()
+        solver.advance_to(0.03)
+        return scene, solver.fields()
+
+    scene, single = run_with("float32")
+    _, double = run_with("float64")
+    assert double["x"].dtype == np.float64 and single["x"].dtype == np.float32
+    assert np.abs(double["x"] - single["x"]).max() < 0.1 * scene.dx
+    assert np.abs(double["rho"] / single["rho"] - 1.0).max() < 1e-3

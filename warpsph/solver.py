@@ -213,8 +213,10 @@ class Solver:
                 t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
                 if t >= target or self.counters.numpy()[HALTED]:
                     break
-                estimate = 1 if dt <= 0.0 else math.ceil((target - t) / max(dt, stable) - 1e-9)
-                self._replay(int(min(max(estimate, 1), SERIES_CAPACITY - 1)))
+                # a few replays past the target cost little (an idle step only re-sorts sorted
+                # keys) and save a second host round trip when dt shrinks on the way
+                estimate = 1 if dt <= 0.0 else math.ceil(1.05 * (target - t) / max(dt, stable)) + 1
+                self._replay(int(min(estimate, SERIES_CAPACITY - 1)))
                 self._drain_series()
 
     def _drain_series(self) -> None:

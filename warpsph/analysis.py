@@ -1,0 +1,53 @@
+"""Post-processing of run files: reference comparisons shared by tests, docs and studies."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+
+def hydrostatic_errors(
+    path,
+    surface: float,
+    first_time: float,
+    rest_density: float = 1000.0,
+    gravity: float = 9.81,
+    bins: int = 8,
+    fraction: float = 0.8,
+):
+    """Relative error of the time-averaged pressure against p = rho0 g (H - z).
+
+    Fluid: per horizontal bin of the lower ``fraction`` of the depth (``bins`` bins), the mean
+    pressure of the frames with t >= ``first_time`` over the mean of rho0 g (H - z), minus one.
+    Wall: the same for the first bottom wall layer away from the side walls (the middle fifth).
+    Returns (fluid errors per bin, wall error, bin centres [m]).
+    """
+    with h5py.File(path) as f:
+        dx = _scene_dx(f)
+        frames = [f["frames"][k] for k in sorted(f["frames"])]
+        frames = [g for g in frames if g.attrs["time"] >= first_time]
+        edges = np.linspace(0.0, fraction * surface, bins + 1)
+        fluid_rows, wall_rows = [], []
+        for g in frames:
+            x, p, body = g["x"][:], g["p"][:], g["body"][:]
+            z = x[:, -1]
+            fluid = body == -1
+            row = []
+            for lo, hi in zip(edges[:-1], edges[1:]):
+                m = fluid & (z >= lo) & (z < hi)
+                row.append((p[m].mean(), rest_density * gravity * (surface - z[m].mean())))
+            fluid_rows.append(row)
+            lateral = x[:, :-1]
+            lo, hi = lateral[fluid].min(axis=0), lateral[fluid].max(axis=0)
+            middle = np.all(np.abs(lateral - 0.5 * (lo + hi)) <= 0.1 * (hi - lo) + 0.5 * dx, axis=1)
+            m = (body >= 0) & middle & (z < 0.0) & (z > -dx)
+            wall_rows.append((p[m].mean(), rest_density * gravity * (surface - z[m].mean())))
+    fluid = np.array(fluid_rows).mean(axis=0)
+    wall = np.array(wall_rows).mean(axis=0)
+    return fluid[:, 0] / fluid[:, 1] - 1.0, wall[0] / wall[1] - 1.0, 0.5 * (edges[1:] + edges[:-1])
+
+
+def _scene_dx(f) -> float:
+    import json
+
+    return float(json.loads(f.attrs["scene"])["dx"])
