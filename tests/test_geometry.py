@@ -1,0 +1,49 @@
+"""Particle generation: lattices, tank layers, plates, hollow solids, masses."""
+
+import numpy as np
+import pytest
+
+from warpsph import Box, Fluid, Murnaghan, Plate, Scene, SolidBox, Tank
+from warpsph.model import build_model
+
+
+def test_box_lattice_is_cell_centred():
+    pts = Box((0.0, 0.0, 0.0), (0.3, 0.2, 0.1)).points(0.05, 3)
+    assert pts.shape == (6 * 4 * 2, 3)
+    assert np.isclose(pts.min(), 0.025) and np.allclose(pts.max(axis=0), (0.275, 0.175, 0.075))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_tank_has_layers_on_bottom_and_sides_and_open_top(dim):
+    dx, layers = 0.1, 3
+    lo, hi = (0.0,) * dim, (1.0,) * (dim - 1) + (0.5,)
+    pts = Tank(lo, hi).points(dx, layers)
+    inside = np.all((pts > 0.0) & (pts < np.asarray(hi)), axis=1)
+    assert not inside.any()
+    assert np.isclose(pts[:, -1].min(), -(layers - 0.5) * dx)  # three rows below the floor
+    assert np.isclose(pts[:, -1].max(), 0.5 - 0.5 * dx)  # side walls up to the rim, no lid
+    assert np.isclose(pts[:, 0].min(), -(layers - 0.5) * dx)
+    side = 10 + 2 * layers
+    expected = side ** (dim - 1) * (5 + layers) - 10 ** (dim - 1) * 5
+    assert len(pts) == expected
+
+
+def test_plate_and_hollow_solid():
+    plate = Plate(x=0.38, bottom=0.0, top=0.16).points(0.005, 3)
+    assert np.allclose(np.unique(np.round(plate[:, 0], 6)), [0.3825, 0.3875, 0.3925])
+    column = SolidBox((0.9, 0.25, 0.0), (1.02, 0.37, 0.1), hollow=True).points(0.01, 3)
+    solid = SolidBox((0.9, 0.25, 0.0), (1.02, 0.37, 0.1), hollow=False).points(0.01, 3)
+    assert len(solid) == 12 * 12 * 10 and len(column) < len(solid)
+    depth = np.minimum(column - (0.9, 0.25, 0.0), (1.02, 0.37, 0.1) - column).min(axis=1)
+    assert depth.max() < 0.03
+
+
+def test_model_masses_layers_and_counts():
+    scene = Scene(dim=2, dx=0.02, end_time=0.1, output_interval=0.1)
+    scene.add_fluid(Fluid(eos=Murnaghan(max_speed=2.0)), Box((0.0, 0.0), (0.4, 0.2)))
+    scene.add_walls(Tank((0.0, 0.0), (0.4, 0.3)))
+    model = build_model(scene)
+    assert scene.wall_layers == 3  # ceil(2 h / dx) with h = 1.3 dx
+    assert model.fluid_count == 20 * 10
+    assert np.isclose(model.constants["particle_mass"], 1000.0 * 0.02**2)
+    assert model.features.walls and not model.features.physical_viscosity
