@@ -24,6 +24,8 @@ from .types import (
     HALTED,
     HIT_TARGET,
     LOST,
+    NEXT_SAMPLE,
+    SAMPLE_DUE,
     SERIES_ROWS,
     STAT_LOST,
     STAT_MAX_DENSITY_DEVIATION,
@@ -47,6 +49,9 @@ def make_integration_kernels(features):
     Params = tk.Params
     moving = features.moving_walls
     forces = features.force_bodies
+    probes = features.probes
+    torque_columns = 1 if dim == 2 else 3
+    moment = wp.types.vector(length=3, dtype=real)
     px, py, pz = (bool(features.periodic[k]) if k < dim else False for k in range(3))
 
     @wp.func
@@ -86,6 +91,17 @@ def make_integration_kernels(features):
             x[2] = x[2] - p.domain_size[2] * wp.floor((x[2] - p.domain_lo[2]) / p.domain_size[2])
         s.x[i] = x
 
+    @wp.func
+    def torque(arm: vec, f: vec) -> moment:
+        """arm x f (only the z component in 2D)."""
+        if wp.static(dim == 2):
+            return moment(real(0.0), real(0.0), arm[0] * f[1] - arm[1] * f[0])
+        return moment(
+            arm[1] * f[2] - arm[2] * f[1],
+            arm[2] * f[0] - arm[0] * f[2],
+            arm[0] * f[1] - arm[1] * f[0],
+        )
+
     @wp.kernel(module="unique", enable_backward=False)
     def finish(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
         """Second half kick; per-block minimum step, maxima, counts and structure forces."""
@@ -103,6 +119,7 @@ def make_integration_kernels(features):
         if wp.static(forces):
             for f in range(p.force_body_count):
                 w.block_force[block * p.force_body_count + f] = vec()
+                w.block_torque[block * p.force_body_count + f] = moment()
         for i in range(first, last):
             b = s.body[i]
             if b == LOST:
@@ -123,7 +140,10 @@ def make_integration_kernels(features):
                     slot = w.body_force_slot[b]
                     if slot >= 0:
                         k = block * p.force_body_count + slot
-                        w.block_force[k] = w.block_force[k] + w.force[i]
+                        pair_force = w.force[i]
+                        w.block_force[k] = w.block_force[k] + pair_force
+                        arm = s.x[i] - w.body_origin[b]
+                        w.block_torque[k] = w.block_torque[k] + torque(arm, pair_force)
         w.block_min_dt[block] = min_dt
         w.block_max_speed[block] = max_speed
         w.block_max_density_deviation[block] = max_deviation
@@ -175,14 +195,24 @@ def make_integration_kernels(features):
             row = counters[SERIES_ROWS]
             if row < p.series_capacity:
                 w.series_time[row] = t_new
+                width = wp.static(dim + torque_columns)
                 for f in range(p.force_body_count):
                     total = vec()
+                    turning = moment()
                     for k in range(p.block_count):
                         total = total + w.block_force[k * p.force_body_count + f]
+                        turning = turning + w.block_torque[k * p.force_body_count + f]
+                    column = (row * p.force_body_count + f) * width
                     for a in range(wp.static(dim)):
-                        column = (row * p.force_body_count + f) * wp.static(dim) + a
-                        w.series_force[column] = wp.float64(total[a])
+                        w.series_force[column + a] = wp.float64(total[a])
+                    for a in range(wp.static(torque_columns)):
+                        w.series_force[column + dim + a] = wp.float64(
+                            turning[a + wp.static(3 - torque_columns)]
+                        )
                 counters[SERIES_ROWS] = row + 1
+        if wp.static(probes):
+            if t_new >= clock[NEXT_SAMPLE]:
+                counters[SAMPLE_DUE] = 1
         stats[STAT_MAX_SPEED] = wp.float64(max_speed)
         stats[STAT_MAX_DENSITY_DEVIATION] = wp.float64(max_deviation)
         stats[STAT_MIN_DT] = wp.float64(min_dt)

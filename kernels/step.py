@@ -7,6 +7,7 @@ from .density import make_density_kernels
 from .grid import make_grid_kernels
 from .integrate import make_integration_kernels
 from .momentum import make_interaction_kernel
+from .probes import make_probe_kernels
 from .types import params_struct, scratch_struct, state_struct
 from .walls import make_wall_kernel
 
@@ -29,6 +30,8 @@ class StepKernels:
     finish: object
     advance_clock: object
     set_target: object
+    sample_probes: object | None
+    sample_clock: object | None
 
     def modules(self):
         """The Warp modules these kernels compile into (one per kernel)."""
@@ -44,6 +47,8 @@ class StepKernels:
             self.finish,
             self.advance_clock,
             self.set_target,
+            self.sample_probes,
+            self.sample_clock,
         )
         return [k.module for k in kernels if k is not None]
 
@@ -54,6 +59,9 @@ def step_kernels(features) -> StepKernels:
     density_pass, accept_density = make_density_kernels(features)
     wall_state = make_wall_kernel(features) if features.walls else None
     advance, finish, advance_clock, set_target = make_integration_kernels(features)
+    sample_probes = sample_clock = None
+    if features.probes:
+        sample_probes, sample_clock = make_probe_kernels(features)
     return StepKernels(
         Params=params_struct(features.dim, features.precision),
         State=state_struct(features),
@@ -69,4 +77,6 @@ def step_kernels(features) -> StepKernels:
         finish=finish,
         advance_clock=advance_clock,
         set_target=set_target,
+        sample_probes=sample_probes,
+        sample_clock=sample_clock,
     )

@@ -15,11 +15,16 @@ TIME = wp.constant(0)
 TARGET = wp.constant(1)
 DT = wp.constant(2)
 DT_STABLE = wp.constant(3)
+NEXT_SAMPLE = wp.constant(4)
+CLOCK_SLOTS = 5
 # slots of the int32 counter array
 STEP = wp.constant(0)
 HIT_TARGET = wp.constant(1)
 SERIES_ROWS = wp.constant(2)
 HALTED = wp.constant(3)
+SAMPLE_DUE = wp.constant(4)
+SAMPLE_ROWS = wp.constant(5)
+COUNTER_SLOTS = 6
 # slots of the float64 statistics array written by the clock kernel
 STAT_MAX_SPEED = wp.constant(0)
 STAT_MAX_DENSITY_DEVIATION = wp.constant(1)
@@ -29,6 +34,10 @@ STAT_LOST = wp.constant(4)
 STAT_COUNT = 5
 
 PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
+
+PROBE_PRESSURE = wp.constant(0)
+PROBE_VELOCITY = wp.constant(1)
+PROBE_GAUGE = wp.constant(2)
 
 
 def _tag(features) -> str:
@@ -85,6 +94,10 @@ def params_struct(dim: int, precision: str):
             "block_count": int,
             "force_body_count": int,
             "series_capacity": int,
+            "probe_count": int,  # probe threads (points and gauges)
+            "probe_column_count": int,  # values per probe sample row
+            "probe_interval": wp.float64,  # [s]
+            "gauge_step": real,  # vertical spacing of the wave-gauge samples [m]
         },
     )
 
@@ -132,9 +145,20 @@ def scratch_struct(features):
         fields["body_velocity"] = wp.array(dtype=vec)  # per body [m/s]
         fields["body_window"] = wp.array(dtype=wp.vec2d)  # motion start, end [s]
     if features.force_bodies:
+        moment = wp.types.vector(length=3, dtype=real)
         fields["force"] = wp.array(dtype=vec)  # fluid force on each structure particle [N]
         fields["body_force_slot"] = wp.array(dtype=wp.int32)  # per body, -1 if not recorded
+        fields["body_origin"] = wp.array(dtype=vec)  # torque reference point per body [m]
         fields["block_force"] = wp.array(dtype=vec)  # blocks x force bodies
+        fields["block_torque"] = wp.array(dtype=moment)  # blocks x force bodies
         fields["series_time"] = wp.array(dtype=wp.float64)
-        fields["series_force"] = wp.array(dtype=wp.float64)  # rows x (bodies * dim)
+        # rows x bodies x (dim force + torque: 1 in 2D, 3 in 3D)
+        fields["series_force"] = wp.array(dtype=wp.float64)
+    if features.probes:
+        fields["probe_kind"] = wp.array(dtype=wp.int32)  # PRESSURE, VELOCITY or GAUGE
+        fields["probe_point"] = wp.array(dtype=vec)  # point, or the gauge's bottom end [m]
+        fields["probe_span"] = wp.array(dtype=real)  # gauge height [m]
+        fields["probe_column"] = wp.array(dtype=wp.int32)  # first column in a sample row
+        fields["sample_time"] = wp.array(dtype=wp.float64)
+        fields["sample_values"] = wp.array(dtype=wp.float64)  # rows x probe columns
     return _struct(f"Scratch_{_tag(features)}", fields)

@@ -4,7 +4,17 @@ Reference: p = rho0 g (H - z) (hydrostatics); the test compares bin-averaged flu
 pressure after the start-up transient has decayed.
 """
 
-from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene, Tank
+from warpsph import (
+    ArtificialViscosity,
+    Box,
+    Fluid,
+    Murnaghan,
+    PressureProbe,
+    Scene,
+    Tank,
+    VelocityProbe,
+    WaveGauge,
+)
 
 
 def build(
@@ -17,7 +27,9 @@ def build(
 ) -> Scene:
     """A ``width`` wide (square in 3D) tank filled to ``depth`` [m]; c0 = 10 sqrt(2 g depth).
 
-    The force on the tank is recorded: in the mean it carries the weight of the water.
+    The force on the tank is recorded: in the mean it carries the weight of the water. Probes on
+    the centre line: pressure at a quarter and at half the depth and (dry) above the water, the
+    velocity at half depth, and a wave gauge reading the water level.
     """
     g = 9.81
     gravity = (0.0, -g) if dim == 2 else (0.0, 0.0, -g)
@@ -33,6 +45,12 @@ def build(
     tank_hi = (width,) * (dim - 1) + (1.25 * depth,)
     scene.add_fluid(water, Box(lo, fluid_hi))
     scene.add_wall(Tank(lo, tank_hi, open_top=True), name="tank", record_force=True)
+    centre = (0.5 * width,) * (dim - 1)
+    scene.add_probe(PressureProbe("p_quarter", (*centre, 0.25 * depth)))
+    scene.add_probe(PressureProbe("p_half", (*centre, 0.5 * depth)))
+    scene.add_probe(PressureProbe("p_dry", (*centre, 1.2 * depth)))
+    scene.add_probe(VelocityProbe("v_half", (*centre, 0.5 * depth)))
+    scene.add_probe(WaveGauge("level", centre, bottom=0.0, top=1.2 * depth))
     return scene
 
 

@@ -11,3 +11,11 @@ def evaluate(scene, device="cpu", until=None, use_graph=True):
     solver.prepare()
     solver.advance_to(until if until is not None else 1e-12)
     return solver
+
+
+def by_id(fields: dict) -> dict:
+    """Fields reordered by particle id (the solver keeps them in cell-sorted order)."""
+    import numpy as np
+
+    order = np.argsort(fields["id"], kind="stable")
+    return {name: values[order] for name, values in fields.items()}

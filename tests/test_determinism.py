@@ -1,6 +1,7 @@
 """Graph replay equals plain launches, and two identical CPU runs are bit-identical."""
 
 import numpy as np
+from helpers import by_id
 
 from warpsph.cli import build_scene
 from warpsph.model import build_model
@@ -42,7 +43,7 @@ def test_float64_build_runs_and_agrees_with_float32(device):
         solver = Solver(build_model(scene), device=device)
         solver.prepare()
         solver.advance_to(0.03)
-        return scene, solver.fields()
+        return scene, by_id(solver.fields())
 
     scene, single = run_with("float32")
     _, double = run_with("float64")

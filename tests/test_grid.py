@@ -1,7 +1,7 @@
 """Sorted grid: periodic axes wrap, particles leaving the domain are flagged and counted."""
 
 import numpy as np
-from helpers import evaluate
+from helpers import by_id, evaluate
 
 from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene
 
@@ -29,9 +29,9 @@ def test_periodic_box_in_uniform_motion_wraps_and_keeps_rest_density(device):
     for every particle (Galilean invariance through the minimum-image pair vectors)."""
     velocity = (1.0, 0.5)
     scene = free_fluid(velocity, (True, True), ((0.0, 0.0), (1.0, 1.0)))
-    start = evaluate(scene, device).fields()["x"].astype(np.float64)
+    start = by_id(evaluate(scene, device).fields())["x"].astype(np.float64)
     solver = evaluate(scene, device, until=0.7)
-    f = solver.fields()
+    f = by_id(solver.fields())
     assert np.allclose(f["rho"], 1000.0, rtol=1e-4)
     expected = np.mod(start + 0.7 * np.asarray(velocity), 1.0)
     error = np.abs(f["x"] - expected)

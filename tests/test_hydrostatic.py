@@ -54,14 +54,39 @@ def check_tank(tmp_path, dim, dx, depth, width, end_time, ratio, tolerance, devi
 
 def test_hydrostatic_tank_2d(tmp_path, device):
     out, model = check_tank(tmp_path, 2, 0.02, 0.5, 0.5, 1.0, 1.5, 0.02, device)
-    # the force on the tank carries the weight of the water (per unit depth in 2D)
     with h5py.File(out) as f:
         series = f["series/force/tank"][:]
+        probes = {name: f[f"series/probes/{name}"][:] for name in f["series/probes"]}
+        steps = f["frames"][sorted(f["frames"])[-1]].attrs["step"]
+    # the force on the tank carries the weight of the water (per unit depth in 2D); the torque
+    # about the tank's centroid vanishes by symmetry
     later = series[:, 0] >= 0.5
     weight = model.fluid_count * model.constants["particle_mass"] * G
     assert abs(series[later, 2].mean() / -weight - 1.0) < 0.01
     assert abs(series[later, 1].mean()) < 0.01 * weight
-    assert np.all(np.diff(series[:, 0]) > 0)  # one row per step, in time order
+    assert abs(series[later, 3].mean()) < 0.01 * weight * 0.5
+    assert np.all(np.diff(series[:, 0]) > 0) and len(series) == steps + 1  # every step, and t=0
+    # probes: time-averaged pressure within 2 % of rho0 g (H - z) (H = 0.5 m), the gauge reads
+    # the level within dx/2, the probe above the water is dry (NaN), the water is at rest
+    for name, z in (("p_quarter", 0.125), ("p_half", 0.25)):
+        rows = probes[name]
+        mean = rows[rows[:, 0] >= 0.5, 1].mean()
+        assert abs(mean / (RHO0 * G * (0.5 - z)) - 1.0) < 0.02, (name, mean)
+    level = probes["level"]
+    assert np.abs(level[:, 1] - 0.5).max() < 0.5 * 0.02
+    assert np.all(np.isnan(probes["p_dry"][:, 1]))
+    assert np.abs(probes["v_half"][:, 1:]).max() < 0.02
+    # a sample at the first step at or after every multiple of output_interval / 10
+    times = probes["level"][:, 0]
+    interval = 1.0 / 40 / 10
+    late = times - interval * np.arange(len(times))
+    assert times[0] == 0.0 and np.all(late >= -1e-12) and late.max() < 3e-4  # < one step
+    # CSV copies of both series groups, beside the run file
+    force_csv = np.genfromtxt(out.with_name("tank_force.csv"), delimiter=",", names=True)
+    assert len(force_csv) == len(series)  # genfromtxt drops the "." of "tank.Fy"
+    assert np.allclose(force_csv["tankFy"], series[:, 2])
+    probe_csv = np.genfromtxt(out.with_name("tank_probes.csv"), delimiter=",", names=True)
+    assert np.allclose(probe_csv["p_halfp"], probes["p_half"][:, 1])
 
 
 def test_hydrostatic_tank_2d_default_smoothing_ratio(tmp_path, device):

@@ -30,6 +30,7 @@ def features(dim, kernel):
         periodic=(False, False, False),
         gravity=False,
         gamma_is_seven=True,
+        probes=False,
     )
 
 

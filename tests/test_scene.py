@@ -99,8 +99,8 @@ def test_cli_run_writes_hdf5(tmp_path, capsys):
         assert scene.fluid.artificial_viscosity.q2 == 0.2
         assert f.attrs["device"] == "cpu" and f.attrs["precision"] == "float32"
         frame = f["frames/000005"]
-        assert set(frame) == {"x", "v", "rho", "p", "body", "id"}
-        assert list(frame["id"][:]) == list(range(len(frame["id"])))
+        assert set(frame) == {"x", "v", "a", "rho", "p", "body", "id"}
+        assert sorted(frame["id"][:]) == list(range(len(frame["id"])))
         assert f["series/force/tank"].shape[0] == frame.attrs["step"] + 1
 
 

@@ -11,9 +11,12 @@ from .scene import (  # noqa: E402
     ArtificialViscosity,
     Fluid,
     Murnaghan,
+    PressureProbe,
     Scene,
     SceneError,
     Translate,
+    VelocityProbe,
+    WaveGauge,
 )
 
 __all__ = [
@@ -22,10 +25,13 @@ __all__ = [
     "Fluid",
     "Murnaghan",
     "Plate",
+    "PressureProbe",
     "Scene",
     "SceneError",
     "SolidBox",
     "Tank",
     "Translate",
+    "VelocityProbe",
+    "WaveGauge",
     "__version__",
 ]

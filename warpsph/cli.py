@@ -1,4 +1,4 @@
-"""Command line: ``warpsph run NAME``, ``warpsph list``.
+"""Command line: ``warpsph run | list | export | render | plot``.
 
 Exit codes: 0 success, 1 run failure (the run went unstable), 2 usage error (bad option).
 """
@@ -12,7 +12,9 @@ import pkgutil
 import sys
 from pathlib import Path
 
-from .scene import SceneError
+from .scene import Scene, SceneError
+
+EPILOG = "Exit codes: 0 success, 1 run failure (unstable run), 2 usage error."
 
 
 def scenario_names() -> list:
@@ -69,15 +71,20 @@ def build_scene(
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="warpsph", description="Weakly-compressible SPH on NVIDIA Warp (CPU and CUDA)."
+        prog="warpsph",
+        description="Weakly-compressible SPH on NVIDIA Warp (CPU and CUDA).",
+        epilog=EPILOG,
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
     run = sub.add_parser(
         "run",
-        help="run a scenario and write its HDF5 file",
-        description="Run a scenario (see `warpsph list`) and write OUT/NAME.h5.",
+        help="run a scenario and write its HDF5 run file",
+        epilog=EPILOG,
+        description="Run a scenario (see `warpsph list`) and write OUT/NAME.h5 with CSV copies of "
+        "its force and probe series and an XDMF sidecar; or continue a run file (--restart).",
     )
-    run.add_argument("scenario", help="scenario name, e.g. dam_break_wet_2d")
+    run.add_argument("scenario", nargs="?", help="scenario name, e.g. dam_break_wet_2d")
     run.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
     run.add_argument("--dx", type=float, help="particle spacing [m]")
     run.add_argument("--t-end", type=float, help="end time [s]")
@@ -88,7 +95,13 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a scenario or scene option (repeatable)",
+        help="override a scenario or scene option (repeatable), e.g. --set q1=0.1",
+    )
+    run.add_argument(
+        "--restart",
+        metavar="FILE",
+        help="continue run file FILE from its last frame (to its end time, or "
+        "--t-end); appends to FILE",
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument(
@@ -96,32 +109,153 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="launch kernels one by one instead of replaying captured graphs",
     )
-    sub.add_parser("list", help="list the scenarios")
+
+    sub.add_parser("list", help="list the scenarios", description="List the scenarios.")
+
+    export = sub.add_parser(
+        "export",
+        help="write ParaView files of a run file",
+        epilog=EPILOG,
+        description="Write one .vtp per frame and a .pvd collection (--vtk) and/or an XDMF "
+        "sidecar that lets ParaView open the HDF5 file itself (--xdmf).",
+    )
+    export.add_argument("file", help="run file (.h5)")
+    export.add_argument("--vtk", action="store_true", help="write .vtp frames and a .pvd")
+    export.add_argument("--xdmf", action="store_true", help="write FILE.xdmf next to FILE")
+    export.add_argument("--out", help="folder for the VTK files (default: FILE without .h5)")
+
+    render = sub.add_parser(
+        "render",
+        help="PNG snapshots of a run file",
+        epilog=EPILOG,
+        description="PNG snapshots (off-screen), particles coloured by a field, with colour bar "
+        "and time: 2D as points, 3D as a point cloud.",
+    )
+    render.add_argument("file", help="run file (.h5)")
+    render.add_argument(
+        "--field",
+        default="pressure",
+        choices=("pressure", "density", "velocity"),
+        help="colour field",
+    )
+    render.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        metavar="T",
+        help="simulated times [s] (nearest frames; default six over the run)",
+    )
+    render.add_argument(
+        "--range",
+        type=float,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        help="colour range (default 1st..99th percentile of the fluid)",
+    )
+    render.add_argument("--out", help="folder (default: the run file's folder)")
+
+    plot = sub.add_parser(
+        "plot",
+        help="PNG time series of probes and forces",
+        epilog=EPILOG,
+        description="One PNG per probe or structure: its recorded columns against time.",
+    )
+    plot.add_argument("file", help="run file (.h5)")
+    plot.add_argument(
+        "names", nargs="*", metavar="NAME", help="probe or structure names (default: all series)"
+    )
+    plot.add_argument("--out", help="folder (default: the run file's folder)")
     return parser
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
-    if args.command == "list":
-        for name in scenario_names():
-            doc = (load_scenario(name).__doc__ or "").strip().splitlines()[0]
-            print(f"{name:24s} {doc}")
-        return 0
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "list":
+            for name in scenario_names():
+                doc = (load_scenario(name).__doc__ or "").strip().splitlines()[0]
+                print(f"{name:24s} {doc}")
+            return 0
+        if args.command == "export":
+            return _export(args)
+        if args.command == "render":
+            from .post import render
+
+            for path in render(args.file, args.field, args.times, args.out, args.range):
+                print(f"wrote {path}")
+            return 0
+        if args.command == "plot":
+            from .post import plot
+
+            for path in plot(args.file, args.names, args.out):
+                print(f"wrote {path}")
+            return 0
+        return _run(args)
+    except (SceneError, ValueError, FileNotFoundError) as error:
+        print(f"warpsph: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _export(args) -> int:
+    from .post import export_vtk, write_xdmf
+
+    if not (args.vtk or args.xdmf):
+        raise ValueError("export: allowed --vtk and/or --xdmf")
+    _require_file(args.file)
+    if args.vtk:
+        written = export_vtk(args.file, args.out)
+        print(f"wrote {len(written) - 1} .vtp files and {written[-1]}")
+    if args.xdmf:
+        print(f"wrote {write_xdmf(args.file)}")
+    return 0
+
+
+def _require_file(path) -> None:
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"file={path}: allowed an existing run file (.h5)")
+
+
+def _run(args) -> int:
+    from .post import write_xdmf
+    from .recorder import read_scene_json
     from .run import run
     from .solver import SimulationError
 
-    try:
+    if args.restart:
+        if args.set or args.dx or args.precision:
+            raise SceneError(
+                "--restart: allowed with --t-end, --device, --quiet, --no-graph only "
+                "(the run file fixes the scene)"
+            )
+        _require_file(args.restart)
+        scene = Scene.from_json(read_scene_json(args.restart))
+        if args.t_end is not None:
+            scene.set("end_time", str(args.t_end))
+        scene.validate()
+        out = Path(args.restart)
+    else:
+        if args.scenario is None:
+            raise SceneError(
+                "scenario=None: allowed a scenario name (see `warpsph list`) or --restart FILE"
+            )
         scene = build_scene(args.scenario, args.set, args.dx, args.t_end, args.precision)
         out = Path(args.out) / f"{args.scenario}.h5"
+    try:
         result = run(
-            scene, out=out, device=args.device, quiet=args.quiet, use_graph=not args.no_graph
+            scene,
+            out=out,
+            device=args.device,
+            quiet=args.quiet,
+            use_graph=not args.no_graph,
+            restart=bool(args.restart),
         )
-    except (SceneError, ValueError) as error:
-        print(f"warpsph: error: {error}", file=sys.stderr)
-        return 2
     except SimulationError as error:
         print(f"warpsph: run failed: {error}", file=sys.stderr)
         return 1
+    finally:
+        if out.is_file():
+            write_xdmf(out)
     print(result.summary_line())
     print(f"wrote {result.path}")
     return 0

@@ -27,6 +27,7 @@ class Features:
     walls: bool
     moving_walls: bool
     force_bodies: bool
+    probes: bool
     periodic: tuple
     gravity: bool
     gamma_is_seven: bool
@@ -47,6 +48,8 @@ class Model:
     domain_hi: np.ndarray
     cell_counts: tuple
     force_bodies: list  # names of bodies whose force is recorded, in slot order
+    body_origins: np.ndarray  # torque reference point per body [m]
+    probes: dict  # device probe table: kind, point, span, column; names and column layout
 
     @property
     def particle_count(self) -> int:
@@ -126,6 +129,13 @@ def build_model(scene: Scene) -> Model:
     require(math.prod(cells) <= 2**31 - 2, "domain", scene.domain, "fewer than 2^31 grid cells")
 
     force_bodies = [b.name for b in scene.bodies if b.record_force]
+    body_origins = np.zeros((len(scene.bodies), dim))
+    for k, body in enumerate(scene.bodies):
+        if body.torque_origin is not None:
+            body_origins[k] = body.torque_origin
+        else:
+            body_origins[k] = positions[bodies == k].mean(axis=0)
+    probes = _probe_table(scene, domain_lo, domain_hi)
     viscosity = fluid.viscosity
     dt_viscous = (
         scene.cfl * 0.125 * h * h * fluid.rest_density / viscosity if viscosity > 0 else math.inf
@@ -154,6 +164,10 @@ def build_model(scene: Scene) -> Model:
         "dt_viscous": dt_viscous,
         "shepard_interval": max(scene.shepard_interval, 1),
         "force_body_count": len(force_bodies),
+        "probe_count": len(probes["kind"]),
+        "probe_column_count": probes["column_count"],
+        "probe_interval": scene.sample_interval,
+        "gauge_step": 0.5 * dx,
     }
     features = Features(
         dim=dim,
@@ -169,6 +183,7 @@ def build_model(scene: Scene) -> Model:
         periodic=tuple(bool(p) for p in periodic) + (False,) * (3 - dim),
         gravity=bool(np.any(gravity != 0.0)),
         gamma_is_seven=gamma == 7.0,
+        probes=len(probes["kind"]) > 0,
     )
     return Model(
         scene,
@@ -182,7 +197,46 @@ def build_model(scene: Scene) -> Model:
         domain_hi,
         cells,
         force_bodies,
+        body_origins,
+        probes,
     )
+
+
+PROBE_KINDS = {"PressureProbe": 0, "VelocityProbe": 1, "WaveGauge": 2}
+
+
+def _probe_table(scene: Scene, lo: np.ndarray, hi: np.ndarray) -> dict:
+    """Per probe: kind, point (a gauge's bottom end), span (a gauge's height), first column;
+    and per probe name its value columns."""
+    dim = scene.dim
+    table = {"kind": [], "point": [], "span": [], "column": [], "names": [], "columns": {}}
+    column = 0
+    for k, probe in enumerate(scene.probes):
+        kind = type(probe).__name__
+        if kind == "WaveGauge":
+            point = (*probe.position, probe.bottom)
+            top = (*probe.position, probe.top)
+            span = probe.top - probe.bottom
+            labels = ["elevation"]
+        else:
+            point, top, span = probe.point, probe.point, 0.0
+            labels = ["p"] if kind == "PressureProbe" else ["vx", "vy", "vz"][:dim]
+        for end in (point, top):
+            require(
+                bool(np.all((np.asarray(end) >= lo) & (np.asarray(end) <= hi))),
+                f"probes[{k}]",
+                probe.name,
+                "a probe inside the domain box",
+            )
+        table["kind"].append(PROBE_KINDS[kind])
+        table["point"].append(point)
+        table["span"].append(span)
+        table["column"].append(column)
+        table["names"].append(probe.name)
+        table["columns"][probe.name] = labels
+        column += len(labels)
+    table["column_count"] = column
+    return table
 
 
 def _kernel_norm(kernel: str, dim: int, h: float) -> float:

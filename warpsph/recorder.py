@@ -2,16 +2,25 @@
 
 Layout:
   /            attrs: scene (JSON), warpsph_version, warp_version, device, precision, dim,
-               particle_count, created
-  /frames/NNNNNN   attrs: time [s], step; datasets x [m], v [m/s], rho [kg/m^3], p [Pa],
-               id, body (-1 fluid, -2 lost, k = scene.bodies[k]) in particle-id order
-  /series/force/NAME   (rows, 1 + dim): t [s], F [N] (per unit depth in 2D) on structure NAME
+               particle_count, body_names (JSON), created, summary (JSON, at the end)
+  /frames/NNNNNN   attrs: time [s], step, dt_stable [s], next_sample [s];
+               datasets x [m], v [m/s], a [m/s^2], rho [kg/m^3], p [Pa], id, body (-1 fluid,
+               -2 lost, k = scene.bodies[k]).
+               Arrays are in the solver's cell-sorted order (``id`` names the particle), which
+               lets a restart continue bit for bit.
+  /series/force/NAME    rows: t [s], F [N] (dim columns), torque [N m] (1 in 2D, 3 in 3D) about
+               the body's torque origin; 2D values are per unit depth. One row per step.
+  /series/probes/NAME   rows: t [s], value(s) (pressure [Pa], velocity [m/s] or surface
+               elevation [m]; NaN where dry). One row per probe sample.
+Each series dataset carries a ``columns`` attribute. CSV copies are written beside the file.
 """
 
 from __future__ import annotations
 
+import csv
 import datetime
 import json
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -21,10 +30,17 @@ from . import __version__
 
 
 class Recorder:
-    def __init__(self, path, scene, device: str, particle_count: int, force_bodies: list):
-        self.path = path
-        self.file = h5py.File(path, "w")
-        attrs = self.file.attrs
+    def __init__(self, path, file: h5py.File):
+        self.path = Path(path)
+        self.file = file
+        self.frames = file["frames"]
+        self.frame_count = len(self.frames)
+
+    @classmethod
+    def create(cls, path, scene, device: str, particle_count: int, series: dict) -> Recorder:
+        """``series``: {(group, name): [column names]}."""
+        file = h5py.File(path, "w")
+        attrs = file.attrs
         attrs["scene"] = scene.to_json()
         attrs["warpsph_version"] = __version__
         attrs["warp_version"] = wp.config.version
@@ -34,41 +50,100 @@ class Recorder:
         attrs["particle_count"] = particle_count
         attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
         attrs["body_names"] = json.dumps([b.name for b in scene.bodies])
-        self.frames = self.file.create_group("frames")
-        self.frame_count = 0
-        self.forces = {}
-        if force_bodies:
-            group = self.file.create_group("series/force")
-            for name in force_bodies:
-                self.forces[name] = group.create_dataset(
-                    name,
-                    shape=(0, 1 + scene.dim),
-                    maxshape=(None, 1 + scene.dim),
-                    dtype="f8",
-                    chunks=(1024, 1 + scene.dim),
-                )
-        self.file.flush()
+        file.create_group("frames")
+        for (group, name), columns in series.items():
+            dataset = file.create_dataset(
+                f"series/{group}/{name}",
+                shape=(0, len(columns)),
+                maxshape=(None, len(columns)),
+                dtype="f8",
+                chunks=(1024, len(columns)),
+            )
+            dataset.attrs["columns"] = json.dumps(columns)
+        file.flush()
+        return cls(path, file)
 
-    def write_frame(self, time: float, step: int, fields: dict) -> None:
+    @classmethod
+    def resume(cls, path) -> Recorder:
+        """Reopen a run file to continue it: series rows after the last frame are dropped (the
+        continued run records them again)."""
+        file = h5py.File(path, "a")
+        recorder = cls(path, file)
+        last_time = recorder.frames[f"{recorder.frame_count - 1:06d}"].attrs["time"]
+        for dataset in iter_series(file):
+            keep = int(np.searchsorted(dataset[:, 0], last_time, side="right"))
+            dataset.resize(keep, axis=0)
+        file.flush()
+        return recorder
+
+    def write_frame(self, attrs: dict, fields: dict) -> None:
+        """attrs: time [s], step, dt_stable [s], next_sample [s] (what a restart needs)."""
         group = self.frames.create_group(f"{self.frame_count:06d}")
-        group.attrs["time"] = time
-        group.attrs["step"] = step
+        for key, value in attrs.items():
+            group.attrs[key] = value
         for name, values in fields.items():
             group.create_dataset(name, data=values)
         self.frame_count += 1
         self.file.flush()
 
-    def append_forces(self, times: np.ndarray, forces: np.ndarray) -> None:
-        """forces: (rows, bodies, dim) in the order of the recorded bodies."""
-        for k, dataset in enumerate(self.forces.values()):
-            rows = np.column_stack([times, forces[:, k, :]])
-            start = dataset.shape[0]
-            dataset.resize(start + len(rows), axis=0)
-            dataset[start:] = rows
+    def append_series(self, group: str, name: str, rows: np.ndarray) -> None:
+        if len(rows) == 0:
+            return
+        dataset = self.file[f"series/{group}/{name}"]
+        start = dataset.shape[0]
+        dataset.resize(start + len(rows), axis=0)
+        dataset[start:] = rows
 
     def write_summary(self, summary: dict) -> None:
         self.file.attrs["summary"] = json.dumps(summary)
         self.file.flush()
 
+    def write_csv(self) -> list:
+        """One CSV per series group beside the HDF5 file (RUN_force.csv, RUN_probes.csv)."""
+        written = []
+        groups = self.file["series"] if "series" in self.file else {}
+        for group in groups:
+            header, columns = ["t"], []
+            datasets = list(self.file[f"series/{group}"].items())
+            path = self.path.with_name(f"{self.path.stem}_{group}.csv")
+            with open(path, "w", newline="") as handle:
+                writer = csv.writer(handle)
+                for name, dataset in datasets:
+                    names = json.loads(dataset.attrs["columns"])[1:]
+                    header += [f"{name}.{c}" for c in names]
+                    columns.append(dataset[:])
+                writer.writerow(header)
+                rows = len(columns[0]) if columns else 0
+                for k in range(rows):
+                    row = [repr(float(columns[0][k, 0]))]
+                    for data in columns:
+                        row += [repr(float(v)) for v in data[k, 1:]]
+                    writer.writerow(row)
+            written.append(path)
+        return written
+
     def close(self) -> None:
         self.file.close()
+
+
+def iter_series(file: h5py.File):
+    if "series" not in file:
+        return
+    for group in file["series"].values():
+        yield from group.values()
+
+
+def read_frame(path, index: int = -1) -> dict:
+    """One frame (default: the last) as a dict of its arrays and attributes, and ``index``."""
+    with h5py.File(path) as f:
+        names = sorted(f["frames"])
+        group = f["frames"][names[index]]
+        frame = {name: group[name][:] for name in group}
+        frame.update(dict(group.attrs))
+        frame["index"] = names.index(names[index])
+        return frame
+
+
+def read_scene_json(path) -> str:
+    with h5py.File(path) as f:
+        return f.attrs["scene"]

@@ -143,12 +143,47 @@ class Translate:
 
 @dataclass
 class Body:
-    """A wall or structure made of boundary particles (Adami 2012 generalized wall)."""
+    """A wall or structure made of boundary particles (Adami 2012 generalized wall).
+
+    ``record_force``: record the force [N] the fluid exerts on it and the torque [N m] about the
+    fixed point ``torque_origin`` (None: the centroid of its particles at t = 0), every step.
+    """
 
     name: str
     shape: Shape
     motion: Translate | None = None
     record_force: bool = False
+    torque_origin: tuple | None = None
+
+
+@dataclass
+class PressureProbe:
+    """Pressure [Pa] at ``point``, interpolated from fluid neighbours; NaN when dry."""
+
+    name: str
+    point: tuple
+
+
+@dataclass
+class VelocityProbe:
+    """Fluid velocity [m/s] at ``point``; NaN when dry."""
+
+    name: str
+    point: tuple
+
+
+@dataclass
+class WaveGauge:
+    """Free-surface elevation [m] along the vertical line at horizontal ``position`` (dim - 1
+    numbers) from ``bottom`` to ``top``; NaN when dry."""
+
+    name: str
+    position: tuple
+    bottom: float
+    top: float
+
+
+PROBES = (PressureProbe, VelocityProbe, WaveGauge)
 
 
 @dataclass
@@ -170,7 +205,8 @@ class Scene:
     summation every step) or "summation" (plain, for verification). cfl: factor C of the step.
     domain: (lo, hi) box; particles leaving it are flagged and excluded (None: fitted around the
     particles and the prescribed motions). periodic: per axis. hydrostatic_init: start each fluid
-    block with the hydrostatic density of its own depth below its top.
+    block with the hydrostatic density of its own depth below its top. probe_interval: time
+    between probe samples (None: output_interval / 10).
     """
 
     dim: int = 2
@@ -187,8 +223,10 @@ class Scene:
     domain: tuple | None = None
     periodic: tuple | None = None
     hydrostatic_init: bool = True
+    probe_interval: float | None = None
     fluids: list = field(default_factory=list)
     bodies: list = field(default_factory=list)
+    probes: list = field(default_factory=list)
 
     # -- building ---------------------------------------------------------------------------
     def add_fluid(self, fluid: Fluid, shape: Shape, velocity: tuple | None = None) -> Scene:
@@ -199,10 +237,27 @@ class Scene:
         return self.add_wall(shape, name=name)
 
     def add_wall(
-        self, shape: Shape, name: str, motion: Translate | None = None, record_force: bool = False
+        self,
+        shape: Shape,
+        name: str,
+        motion: Translate | None = None,
+        record_force: bool = False,
+        torque_origin: tuple | None = None,
     ) -> Scene:
-        self.bodies.append(Body(name, shape, motion, record_force))
+        self.bodies.append(Body(name, shape, motion, record_force, torque_origin))
         return self
+
+    def add_probe(self, probe) -> Scene:
+        """Add a PressureProbe, VelocityProbe or WaveGauge."""
+        self.probes.append(probe)
+        return self
+
+    @property
+    def sample_interval(self) -> float:
+        """Time between probe samples [s]."""
+        if self.probe_interval is not None:
+            return self.probe_interval
+        return self.output_interval / 10.0
 
     # -- derived -----------------------------------------------------------------------------
     @property
@@ -297,10 +352,55 @@ class Scene:
                     block.velocity,
                     f"{self.dim} finite numbers (m/s)",
                 )
+        if self.probe_interval is not None:
+            require(
+                _finite(self.probe_interval) and self.probe_interval > 0.0,
+                "probe_interval",
+                self.probe_interval,
+                "a number > 0 s",
+            )
+        probe_names = [p.name for p in self.probes]
+        for k, probe in enumerate(self.probes):
+            require(
+                isinstance(probe, PROBES),
+                f"probes[{k}]",
+                type(probe).__name__,
+                "PressureProbe, VelocityProbe or WaveGauge",
+            )
+            require(
+                probe_names.count(probe.name) == 1, f"probes[{k}].name", probe.name, "a unique name"
+            )
+            if isinstance(probe, WaveGauge):
+                require(
+                    len(probe.position) == self.dim - 1,
+                    f"probes[{k}].position",
+                    probe.position,
+                    f"{self.dim - 1} horizontal coordinates (m)",
+                )
+                require(
+                    _finite(probe.bottom) and _finite(probe.top) and probe.top > probe.bottom,
+                    f"probes[{k}].top",
+                    probe.top,
+                    f"a height above bottom={probe.bottom} m",
+                )
+            else:
+                require(
+                    len(probe.point) == self.dim and all(_finite(v) for v in probe.point),
+                    f"probes[{k}].point",
+                    probe.point,
+                    f"{self.dim} finite numbers (m)",
+                )
         names = [b.name for b in self.bodies]
         for k, body in enumerate(self.bodies):
             require(names.count(body.name) == 1, f"bodies[{k}].name", body.name, "a unique name")
             body.shape.validate(f"bodies[{k}].shape", self.dim)
+            if body.torque_origin is not None:
+                require(
+                    len(body.torque_origin) == self.dim,
+                    f"bodies[{k}].torque_origin",
+                    body.torque_origin,
+                    f"{self.dim} numbers (m)",
+                )
             if body.motion is not None:
                 require(
                     len(body.motion.velocity) == self.dim,
@@ -322,6 +422,7 @@ class Scene:
         "cfl",
         "precision",
         "hydrostatic_init",
+        "probe_interval",
     )
     MATERIAL = {
         "rest_density": (),
@@ -383,7 +484,9 @@ def _parse(key: str, text: str, current):
 
 _TYPES = {
     cls.__name__: cls
-    for cls in (Scene, Fluid, Murnaghan, ArtificialViscosity, Translate, Body, FluidBlock, *SHAPES)
+    for cls in (Scene, Fluid, Murnaghan, ArtificialViscosity, Translate, Body, FluidBlock)
+    + SHAPES
+    + PROBES
 }
 
 
@@ -405,7 +508,11 @@ def _decode(value):
         cls = _TYPES[value["type"]]
         kwargs = {k: _decode(v) for k, v in value.items() if k != "type"}
         for f in dataclasses.fields(cls):
-            if isinstance(kwargs.get(f.name), list) and f.name not in ("fluids", "bodies"):
+            if isinstance(kwargs.get(f.name), list) and f.name not in (
+                "fluids",
+                "bodies",
+                "probes",
+            ):
                 kwargs[f.name] = _tuples(kwargs[f.name])
         return cls(**kwargs)
     if isinstance(value, list):
@@ -425,8 +532,11 @@ __all__ = [
     "Box",
     "Fluid",
     "Murnaghan",
+    "PressureProbe",
     "Scene",
     "SceneError",
     "Translate",
+    "VelocityProbe",
+    "WaveGauge",
     "require",
 ]

@@ -16,9 +16,13 @@ import warp as wp
 
 from .kernels import step_kernels
 from .kernels.types import (
+    CLOCK_SLOTS,
+    COUNTER_SLOTS,
     DT,
     DT_STABLE,
     HALTED,
+    NEXT_SAMPLE,
+    SAMPLE_ROWS,
     SERIES_ROWS,
     STAT_COUNT,
     STAT_LOST,
@@ -57,7 +61,12 @@ class Solver:
     """Runs a model on a device. ``use_graph=False`` launches every kernel from Python instead
     (same kernels, same order: for verification)."""
 
-    def __init__(self, model: Model, device: str = "cpu", use_graph: bool = True):
+    def __init__(
+        self, model: Model, device: str = "cpu", use_graph: bool = True, restart: dict | None = None
+    ):
+        """``restart``: a frame as written by the recorder (arrays in the solver's order, with
+        ``a``, and the attributes ``time``, ``step``, ``dt_stable``): the run continues from it
+        exactly as it would have without the interruption."""
         self.model = model
         self.device = resolve_device(device)
         self.use_graph = use_graph
@@ -70,15 +79,22 @@ class Solver:
         k = self.kernels
         with wp.ScopedDevice(self.device):
             self.params = self._params(k.Params, n)
-            self.states = [self._state(k.State, initial=True), self._state(k.State, initial=False)]
+            self.states = [self._state(k.State, restart), self._state(k.State, None, empty=True)]
             self.scratch = self._scratch(k.Scratch, n)
-            self.clock = wp.zeros(4, dtype=wp.float64)
-            self.counters = wp.zeros(4, dtype=wp.int32)
+            clock = np.zeros(CLOCK_SLOTS)
+            counters = np.zeros(COUNTER_SLOTS, dtype=np.int32)
+            if restart is not None:
+                clock[TIME] = restart["time"]
+                clock[DT_STABLE] = restart["dt_stable"]
+                clock[NEXT_SAMPLE] = restart["next_sample"]
+                counters[STEP] = restart["step"]
+            self.clock = wp.array(clock, dtype=wp.float64)
+            self.counters = wp.array(counters, dtype=wp.int32)
             self.stats = wp.zeros(STAT_COUNT, dtype=wp.float64)
         self.current = 0  # index of the state holding the latest step
         self.graphs = [None, None]
         self.compile_seconds = 0.0
-        self._series_rows = []
+        self._force_rows, self._sample_rows = [], []
 
     # -- allocation -------------------------------------------------------------------------
     def _params(self, Params, n):
@@ -98,12 +114,12 @@ class Solver:
         p.series_capacity = SERIES_CAPACITY
         return p
 
-    def _state(self, State, initial: bool):
+    def _state(self, State, restart: dict | None, empty: bool = False):
         m = self.model
         s = State()
         n = m.particle_count
         fields = state_fields(m.features)
-        initial_values = {
+        initial_values = restart or {
             "x": m.positions,
             "v": m.velocities,
             "rho": m.densities,
@@ -112,25 +128,40 @@ class Solver:
         }
         for name, annotation in fields.items():
             dtype = annotation.dtype
-            if initial and name in initial_values:
+            if not empty and name in initial_values:
                 data = initial_values[name]
+                if len(data) != n:
+                    raise ValueError(
+                        f"restart: {len(data)} particles in the frame, the scene has {n}"
+                    )
                 np_dtype = np.int32 if dtype == wp.int32 else wp.dtype_to_numpy(self.real)
                 setattr(s, name, wp.array(np.ascontiguousarray(data, dtype=np_dtype), dtype=dtype))
             else:
                 setattr(s, name, wp.zeros(n, dtype=dtype))
         return s
 
+    def force_width(self) -> int:
+        """Values per recorded body and step: force (dim) and torque (1 in 2D, 3 in 3D)."""
+        dim = self.model.features.dim
+        return dim + (1 if dim == 2 else 3)
+
     def _scratch(self, Scratch, n):
         m = self.model
         p = self.params
-        w = Scratch()
+        dim = m.features.dim
+        real = wp.dtype_to_numpy(self.real)
+        bodies = m.scene.bodies
+        forces = max(p.force_body_count, 1)
         sizes = {
             "sort_keys": 2 * n,
             "sort_index": 2 * n,
             "cell_start": m.constants["cell_count"] + 1,
-            "block_force": p.block_count * max(p.force_body_count, 1),
+            "block_force": p.block_count * forces,
+            "block_torque": p.block_count * forces,
             "series_time": SERIES_CAPACITY,
-            "series_force": SERIES_CAPACITY * max(p.force_body_count, 1) * m.features.dim,
+            "series_force": SERIES_CAPACITY * forces * self.force_width(),
+            "sample_time": SERIES_CAPACITY,
+            "sample_values": SERIES_CAPACITY * max(p.probe_column_count, 1),
         }
         for name in (
             "block_min_dt",
@@ -140,23 +171,30 @@ class Solver:
             "block_lost",
         ):
             sizes[name] = p.block_count
-        bodies = m.scene.bodies
+        rest = (0.0,) * dim
+        table = m.probes
+        values = {
+            "body_velocity": np.array(
+                [b.motion.velocity if b.motion else rest for b in bodies], dtype=real
+            ),
+            "body_window": np.array(
+                [(b.motion.start, b.motion.end) if b.motion else (0.0, 0.0) for b in bodies]
+            ),
+            "body_force_slot": np.array(
+                [m.force_bodies.index(b.name) if b.record_force else -1 for b in bodies],
+                dtype=np.int32,
+            ),
+            "body_origin": m.body_origins.astype(real),
+            "probe_kind": np.array(table["kind"], dtype=np.int32),
+            "probe_point": np.array(table["point"], dtype=real).reshape(-1, dim),
+            "probe_span": np.array(table["span"], dtype=real),
+            "probe_column": np.array(table["column"], dtype=np.int32),
+        }
+        w = Scratch()
         for name, annotation in Scratch.vars.items():
             dtype = annotation.type.dtype
-            if name == "body_velocity":
-                value = [
-                    tuple(b.motion.velocity) if b.motion else (0.0,) * m.features.dim
-                    for b in bodies
-                ]
-                w.body_velocity = wp.array(
-                    np.array(value, dtype=wp.dtype_to_numpy(self.real)), dtype=dtype
-                )
-            elif name == "body_window":
-                value = [(b.motion.start, b.motion.end) if b.motion else (0.0, 0.0) for b in bodies]
-                w.body_window = wp.array(np.array(value, dtype=np.float64), dtype=dtype)
-            elif name == "body_force_slot":
-                slots = [m.force_bodies.index(b.name) if b.record_force else -1 for b in bodies]
-                w.body_force_slot = wp.array(np.array(slots, dtype=np.int32), dtype=dtype)
+            if name in values:
+                setattr(w, name, wp.array(values[name], dtype=dtype))
             else:
                 setattr(w, name, wp.zeros(sizes.get(name, n), dtype=dtype))
         return w
@@ -177,6 +215,9 @@ class Solver:
         wp.launch(k.interaction, n, inputs=[dst, w, p, clock])
         wp.launch(k.finish, p.block_count, inputs=[dst, w, p, clock])
         wp.launch(k.advance_clock, 1, inputs=[w, p, clock, self.counters, self.stats])
+        if k.sample_probes is not None:
+            wp.launch(k.sample_probes, p.probe_count, inputs=[dst, w, p, clock, self.counters])
+            wp.launch(k.sample_clock, 1, inputs=[p, clock, self.counters])
 
     def _replay(self, count: int):
         for _ in range(count):
@@ -220,32 +261,55 @@ class Solver:
                 self._drain_series()
 
     def _drain_series(self) -> None:
-        if not self.model.force_bodies:
-            return
-        rows = int(self.counters.numpy()[SERIES_ROWS])
-        if rows == 0:
-            return
-        w = self.scratch
-        times = w.series_time.numpy()[:rows].copy()
-        nb, dim = len(self.model.force_bodies), self.model.features.dim
-        forces = w.series_force.numpy()[: rows * nb * dim].reshape(rows, nb, dim).copy()
-        self._series_rows.append((times, forces))
-        self.counters.assign(self._with_series_reset())
-
-    def _with_series_reset(self):
+        """Copy the on-device force and probe rows to the host and rewind the buffers."""
+        m, w = self.model, self.scratch
         counters = self.counters.numpy()
-        counters[SERIES_ROWS] = 0
-        return counters
+        force_rows, sample_rows = int(counters[SERIES_ROWS]), int(counters[SAMPLE_ROWS])
+        if m.force_bodies and force_rows:
+            width = self.force_width()
+            times = w.series_time.numpy()[:force_rows].copy()
+            values = w.series_force.numpy()[: force_rows * len(m.force_bodies) * width]
+            self._force_rows.append((times, values.reshape(force_rows, -1, width).copy()))
+        if m.probes["names"] and sample_rows:
+            columns = m.probes["column_count"]
+            times = w.sample_time.numpy()[:sample_rows].copy()
+            values = w.sample_values.numpy()[: sample_rows * columns].reshape(sample_rows, -1)
+            self._sample_rows.append((times, values.copy()))
+        if force_rows or sample_rows:
+            counters[SERIES_ROWS] = 0
+            counters[SAMPLE_ROWS] = 0
+            self.counters.assign(counters)
 
-    def take_force_series(self):
-        """(times [s], forces [N] of shape (rows, bodies, dim)) recorded since the last call."""
-        if not self._series_rows:
-            nb, dim = len(self.model.force_bodies), self.model.features.dim
-            return np.zeros(0), np.zeros((0, nb, dim))
-        times = np.concatenate([r[0] for r in self._series_rows])
-        forces = np.concatenate([r[1] for r in self._series_rows])
-        self._series_rows = []
-        return times, forces
+    def take_series(self) -> dict:
+        """{(group, name): rows} recorded since the last call; rows = [t, values...].
+
+        group "force": per recorded body, F (dim) and torque (1 in 2D, 3 in 3D);
+        group "probes": per probe, its value columns (``model.probes["columns"]``).
+        """
+        out = {}
+        m = self.model
+        if self._force_rows:
+            times = np.concatenate([r[0] for r in self._force_rows])
+            values = np.concatenate([r[1] for r in self._force_rows])
+            for k, name in enumerate(m.force_bodies):
+                out[("force", name)] = np.column_stack([times, values[:, k, :]])
+        if self._sample_rows:
+            times = np.concatenate([r[0] for r in self._sample_rows])
+            values = np.concatenate([r[1] for r in self._sample_rows])
+            for name, first in zip(m.probes["names"], m.probes["column"]):
+                width = len(m.probes["columns"][name])
+                out[("probes", name)] = np.column_stack([times, values[:, first : first + width]])
+        self._force_rows, self._sample_rows = [], []
+        return out
+
+    def series_columns(self) -> dict:
+        """{(group, name): column names} of what ``take_series`` returns."""
+        dim = self.model.features.dim
+        force = ["t", *("Fx", "Fy", "Fz")[:dim], *(("Mz",) if dim == 2 else ("Mx", "My", "Mz"))]
+        out = {("force", name): force for name in self.model.force_bodies}
+        for name, labels in self.model.probes["columns"].items():
+            out[("probes", name)] = ["t", *labels]
+        return out
 
     # -- reading ------------------------------------------------------------------------------
     @property
@@ -255,6 +319,15 @@ class Solver:
     @property
     def steps(self) -> int:
         return int(self.counters.numpy()[STEP])
+
+    @property
+    def next_sample(self) -> float:
+        return float(self.clock.numpy()[NEXT_SAMPLE])
+
+    @property
+    def stable_dt(self) -> float:
+        """The stable step of the latest state (before clamping to an output time) [s]."""
+        return float(self.clock.numpy()[DT_STABLE])
 
     @property
     def halted(self) -> bool:
@@ -273,10 +346,13 @@ class Solver:
         }
 
     def fields(self) -> dict:
-        """The latest state as NumPy arrays in particle-id order, with pressure p [Pa]."""
+        """The latest state as NumPy arrays, with pressure p [Pa].
+
+        Arrays are in the solver's (cell-sorted) order, so that a restart from them replays the
+        same summation order; ``id`` maps them to particles.
+        """
         s = self.states[self.current]
-        order = np.argsort(s.id.numpy(), kind="stable")
-        out = {name: getattr(s, name).numpy()[order] for name in ("x", "v", "rho", "body", "id")}
+        out = {name: getattr(s, name).numpy() for name in ("x", "v", "rho", "a", "body", "id")}
         c = self.model.constants
         ratio = out["rho"].astype(np.float64) / c["rest_density"]
         out["p"] = c["eos_stiffness"] * (ratio ** c["eos_gamma"] - 1.0)

@@ -1,0 +1,130 @@
+"""Probes sampled on the device inside the captured step: pressure and velocity at points,
+free-surface elevation along vertical lines (wave gauges).
+
+Interpolation from fluid neighbours only (Shepard-normalised):
+  f(x) = sum_j V_j f_j W(x - x_j) / sum_j V_j W(x - x_j),   V_j = m / rho_j,
+NaN where no fluid particle is within the support 2h (a dry probe).
+Wave gauge: the colour c(z) = sum_j V_j W is evaluated every ``gauge_step`` up the line; the
+surface is where c falls through 1/2 above the highest wet sample (linear interpolation);
+NaN when no sample is wet.
+A sample is taken at the first step at or after each multiple of ``probe_interval``.
+"""
+
+import warp as wp
+
+from .common import toolkit
+from .types import (
+    FLUID,
+    NEXT_SAMPLE,
+    PROBE_GAUGE,
+    PROBE_PRESSURE,
+    SAMPLE_DUE,
+    SAMPLE_ROWS,
+    TIME,
+    scratch_struct,
+    state_struct,
+)
+
+
+def make_probe_kernels(features):
+    tk = toolkit(features)
+    real, vec = tk.real, tk.vec
+    dim = tk.dim
+    State = state_struct(features)
+    Scratch = scratch_struct(features)
+    Params = tk.Params
+
+    @wp.func
+    def colour(point: vec, s: State, w: Scratch, p: Params) -> real:
+        """sum_j V_j W(point - x_j) over fluid neighbours."""
+        c = tk.cell_coords(point, p)
+        total = real(0.0)
+        for row in range(wp.static(tk.rows)):
+            for segment in range(wp.static(tk.segments)):
+                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
+                for j in range(span[0], span[1]):
+                    if s.body[j] == FLUID:
+                        r = wp.length(tk.pair_vector(point, s.x[j], p))
+                        if r < p.support_radius:
+                            total += p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
+        return total
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def sample_probes(
+        s: State,
+        w: Scratch,
+        p: Params,
+        clock: wp.array(dtype=wp.float64),
+        counters: wp.array(dtype=wp.int32),
+    ):
+        k = wp.tid()
+        if counters[SAMPLE_DUE] == 0:
+            return
+        row = counters[SAMPLE_ROWS]
+        if row >= p.series_capacity:
+            return
+        if k == 0:
+            w.sample_time[row] = clock[TIME]
+        base = row * p.probe_column_count + w.probe_column[k]
+        point = w.probe_point[k]
+        kind = w.probe_kind[k]
+        if kind == PROBE_GAUGE:
+            step = p.gauge_step
+            count = int(w.probe_span[k] / step) + 1
+            level = wp.float64(wp.nan)
+            previous = real(0.0)
+            for n in range(count):
+                sample = point + vec()
+                sample[wp.static(dim - 1)] = point[wp.static(dim - 1)] + real(n) * step
+                wetness = colour(sample, s, w, p)
+                if wetness >= real(0.5):
+                    level = wp.float64(sample[wp.static(dim - 1)])
+                    previous = wetness
+                elif previous >= real(0.5):
+                    fraction = (previous - real(0.5)) / (previous - wetness)
+                    level = level + wp.float64(fraction * step)
+                    previous = real(0.0)
+            w.sample_values[base] = level
+            return
+        c = tk.cell_coords(point, p)
+        weight = real(0.0)
+        pressure = real(0.0)
+        velocity = vec()
+        for row_ in range(wp.static(tk.rows)):
+            for segment in range(wp.static(tk.segments)):
+                span = tk.neighbour_range(c, row_, segment, p, w.cell_start)
+                for j in range(span[0], span[1]):
+                    if s.body[j] == FLUID:
+                        r = wp.length(tk.pair_vector(point, s.x[j], p))
+                        if r < p.support_radius:
+                            vw = p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
+                            weight += vw
+                            pressure += vw * tk.pressure(s.rho[j], p)
+                            velocity += s.v[j] * vw
+        if kind == PROBE_PRESSURE:
+            value = wp.float64(wp.nan)
+            if weight > real(0.0):
+                value = wp.float64(pressure / weight)
+            w.sample_values[base] = value
+        else:
+            for a in range(wp.static(dim)):
+                value = wp.float64(wp.nan)
+                if weight > real(0.0):
+                    value = wp.float64(velocity[a] / weight)
+                w.sample_values[base + a] = value
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def sample_clock(
+        p: Params, clock: wp.array(dtype=wp.float64), counters: wp.array(dtype=wp.int32)
+    ):
+        """One thread: close the sample row and schedule the next sample time."""
+        if counters[SAMPLE_DUE] == 0:
+            return
+        counters[SAMPLE_DUE] = 0
+        counters[SAMPLE_ROWS] = wp.min(counters[SAMPLE_ROWS] + 1, p.series_capacity)
+        next_time = clock[NEXT_SAMPLE]
+        while next_time <= clock[TIME]:
+            next_time = next_time + p.probe_interval
+        clock[NEXT_SAMPLE] = next_time
+
+    return sample_probes, sample_clock

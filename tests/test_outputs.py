@@ -1,0 +1,180 @@
+"""Outputs a user opens: VTK (.vtp + .pvd) and XDMF read back by VTK readers, PNG pictures and
+plots, exact restart, and complete CLI help."""
+
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+import pyvista as pv  # noqa: E402
+
+from warpsph.cli import main
+from warpsph.post import export_vtk, plot, render, write_xdmf
+from warpsph.recorder import read_frame
+
+
+@pytest.fixture(scope="module")
+def wet_bed_run(tmp_path_factory):
+    """A coarse wet-bed dam break to 0.03 s, a frame every 0.01 s (the CLI's own run)."""
+    folder = tmp_path_factory.mktemp("wet")
+    code = main(
+        [
+            "run",
+            "dam_break_wet_2d",
+            "--dx",
+            "0.009",
+            "--t-end",
+            "0.03",
+            "--quiet",
+            "--set",
+            "output_interval=0.01",
+            "--out",
+            str(folder),
+        ]
+    )
+    assert code == 0
+    return folder / "dam_break_wet_2d.h5"
+
+
+def by_id(group):
+    order = np.argsort(group["id"][:])
+    return {name: group[name][:][order] for name in group}
+
+
+def test_vtk_export_reads_back(wet_bed_run, tmp_path):
+    written = export_vtk(wet_bed_run, tmp_path)
+    reader = pv.PVDReader(str(written[-1]))
+    with h5py.File(wet_bed_run) as f:
+        names = sorted(f["frames"])
+        assert reader.time_values == pytest.approx([f["frames"][k].attrs["time"] for k in names])
+        for k, name in enumerate(names):
+            reader.set_active_time_value(reader.time_values[k])
+            mesh = reader.read()[0]
+            frame = by_id(f["frames"][name])
+            assert mesh.n_points == len(frame["id"])
+            assert np.array_equal(mesh.point_data["id"], np.arange(mesh.n_points))
+            assert np.allclose(mesh.points[:, :2], frame["x"])
+            assert np.allclose(mesh.point_data["pressure"], frame["p"])
+            assert np.allclose(mesh.point_data["velocity"][:, :2], frame["v"])
+            assert np.array_equal(mesh.point_data["kind"], frame["body"])
+
+
+def test_xdmf_sidecar_opens_the_hdf5_file(wet_bed_run):
+    sidecar = wet_bed_run.with_suffix(".xdmf")
+    assert sidecar.is_file()  # written by `warpsph run`
+    assert write_xdmf(wet_bed_run) == sidecar
+    import vtk
+
+    reader = vtk.vtkXdmfReader()
+    reader.SetFileName(str(sidecar))
+    reader.UpdateInformation()
+    info = reader.GetOutputInformation(0)
+    times = info.Get(vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS())
+    with h5py.File(wet_bed_run) as f:
+        names = sorted(f["frames"])
+        assert list(times) == pytest.approx([f["frames"][k].attrs["time"] for k in names])
+        last = f["frames"][names[-1]]
+        reader.UpdateTimeStep(times[-1])
+        grid = pv.wrap(reader.GetOutputDataObject(0))
+        if isinstance(grid, pv.MultiBlock):
+            grid = grid[0]
+        assert grid.n_points == last["x"].shape[0]
+        assert np.allclose(grid.points[:, :2], last["x"][:])
+        assert np.allclose(grid.point_data["pressure"], last["p"][:])
+        assert np.array_equal(grid.point_data["id"], last["id"][:])
+
+
+def test_render_and_plot_write_pictures(wet_bed_run, tmp_path):
+    from PIL import Image
+
+    pictures = render(wet_bed_run, "pressure", [0.0, 0.03], tmp_path)
+    assert [p.name for p in pictures] == [
+        "dam_break_wet_2d_pressure_t0.000s.png",
+        "dam_break_wet_2d_pressure_t0.030s.png",
+    ]
+    for picture in pictures:
+        image = np.asarray(Image.open(picture).convert("RGB"))
+        assert image.shape[1] >= 1000 and image.std() > 20  # a real, non-blank picture
+    velocity = render(wet_bed_run, "velocity", None, tmp_path)
+    assert len(velocity) == 4  # the four frames of this short run
+    plots = plot(wet_bed_run, None, tmp_path)
+    assert plots == []  # this scene records no force and has no probes
+    with pytest.raises(ValueError, match="series='nothing': allowed none"):
+        plot(wet_bed_run, ["nothing"], tmp_path)
+
+
+def test_render_3d_and_plot_probes(tmp_path):
+    from PIL import Image
+
+    assert (
+        main(
+            [
+                "run",
+                "hydrostatic_tank",
+                "--set",
+                "dim=3",
+                "--dx",
+                "0.05",
+                "--t-end",
+                "0.02",
+                "--quiet",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
+    run_file = tmp_path / "hydrostatic_tank.h5"
+    [picture] = render(run_file, "pressure", [0.02], tmp_path)
+    image = np.asarray(Image.open(picture).convert("RGB"))
+    assert image.shape[:2] == (800, 1200) and image.std() > 10
+    plots = plot(run_file, ["tank", "level"], tmp_path)
+    assert [p.name for p in plots] == ["hydrostatic_tank_tank.png", "hydrostatic_tank_level.png"]
+    assert all(p.stat().st_size > 10_000 for p in plots)
+
+
+def test_restart_continues_bit_for_bit(tmp_path):
+    whole, split = tmp_path / "whole", tmp_path / "split"
+    common = ["--dx", "0.04", "--quiet", "--set", "output_interval=0.01"]
+    assert main(["run", "hydrostatic_tank", "--t-end", "0.06", "--out", str(whole), *common]) == 0
+    assert main(["run", "hydrostatic_tank", "--t-end", "0.03", "--out", str(split), *common]) == 0
+    first = split / "hydrostatic_tank.h5"
+    assert main(["run", "--restart", str(first), "--t-end", "0.06", "--quiet"]) == 0
+    a, b = read_frame(whole / "hydrostatic_tank.h5"), read_frame(first)
+    assert a["time"] == b["time"] == 0.06 and a["step"] == b["step"] and a["index"] == b["index"]
+    for name in ("x", "v", "rho", "a", "id"):
+        assert np.array_equal(a[name], b[name]), name
+    with h5py.File(whole / "hydrostatic_tank.h5") as fa, h5py.File(first) as fb:
+        for series in ("series/force/tank", "series/probes/p_half", "series/probes/level"):
+            assert np.array_equal(fa[series][:], fb[series][:], equal_nan=True), series
+
+
+@pytest.mark.parametrize("command", [[], ["run"], ["list"], ["export"], ["render"], ["plot"]])
+def test_help_is_complete(command):
+    done = subprocess.run(
+        [sys.executable, "-m", "warpsph.cli", *command, "--help"], capture_output=True, text=True
+    )
+    assert done.returncode == 0 and done.stdout.startswith("usage: warpsph")
+    if not command:
+        for sub in ("run", "list", "export", "render", "plot"):
+            assert sub in done.stdout
+    if command == ["run"]:
+        for option in (
+            "--device",
+            "--dx",
+            "--t-end",
+            "--out",
+            "--precision",
+            "--set",
+            "--restart",
+            "--quiet",
+            "Exit codes",
+        ):
+            assert option in done.stdout
+
+
+def test_cli_errors_on_outputs(tmp_path):
+    assert main(["export", str(tmp_path / "missing.h5"), "--vtk"]) == 2
+    assert main(["run", "--restart", str(tmp_path / "missing.h5")]) == 2
+    assert main(["run"]) == 2

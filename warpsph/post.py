@@ -1,0 +1,288 @@
+"""Post-processing of run files: ParaView files (VTK .vtp + .pvd, XDMF), PNG pictures, plots."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import h5py
+import numpy as np
+
+FIELDS = {
+    "pressure": ("p", "p [Pa]"),
+    "density": ("rho", "ρ [kg/m³]"),
+    "velocity": ("v", "|v| [m/s]"),
+    "speed": ("v", "|v| [m/s]"),
+}
+POINT_DATA = {"velocity": "v", "pressure": "p", "density": "rho", "id": "id", "kind": "body"}
+
+
+def frames(path):
+    """[(name, time)] of a run file's frames, in order."""
+    with h5py.File(path) as f:
+        return [(k, float(f["frames"][k].attrs["time"])) for k in sorted(f["frames"])]
+
+
+def _points3(x: np.ndarray) -> np.ndarray:
+    return np.column_stack([x, np.zeros((len(x), 3 - x.shape[1]))]) if x.shape[1] < 3 else x
+
+
+def _frame_arrays(group) -> dict:
+    """A frame's arrays reordered by particle id (so that VTK point k is particle k)."""
+    order = np.argsort(group["id"][:], kind="stable")
+    return {name: group[name][:][order] for name in group}
+
+
+def export_vtk(path, out_dir=None) -> list:
+    """One .vtp per frame (point data velocity, pressure, density, id, kind) and a .pvd with
+    the simulated times. Returns the written paths."""
+    import pyvista as pv
+
+    path = Path(path)
+    out_dir = Path(out_dir) if out_dir is not None else path.with_suffix("")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written, entries = [], []
+    with h5py.File(path) as f:
+        for name in sorted(f["frames"]):
+            group = f["frames"][name]
+            data = _frame_arrays(group)
+            cloud = pv.PolyData(_points3(data["x"].astype(np.float64)))
+            for label, key in POINT_DATA.items():
+                values = data[key]
+                cloud.point_data[label] = _points3(values) if values.ndim == 2 else values
+            file = out_dir / f"{path.stem}_{name}.vtp"
+            cloud.save(file)
+            written.append(file)
+            entries.append((float(group.attrs["time"]), file.name))
+    collection = out_dir / f"{path.stem}.pvd"
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+        "<Collection>",
+    ]
+    lines += [f'<DataSet timestep="{t!r}" part="0" file={quoteattr(n)}/>' for t, n in entries]
+    lines += ["</Collection>", "</VTKFile>"]
+    collection.write_text("\n".join(lines) + "\n")
+    return [*written, collection]
+
+
+def write_xdmf(path) -> Path:
+    """An XDMF sidecar (RUN.xdmf) so that ParaView opens the HDF5 file itself: a temporal
+    collection of poly-vertex grids reading x, v, p, rho, id and body of every frame."""
+    path = Path(path)
+    target = path.with_suffix(".xdmf")
+    grids = []
+    with h5py.File(path) as f:
+        dim = int(f.attrs["dim"])
+        for name in sorted(f["frames"]):
+            group = f["frames"][name]
+            n = group["x"].shape[0]
+            real = "8" if group["x"].dtype == np.float64 else "4"
+
+            def item(key, shape, kind="Float", size=real, frame=name):
+                return (
+                    f'<DataItem Dimensions="{shape}" NumberType="{kind}" Precision="{size}" '
+                    f'Format="HDF">{path.name}:/frames/{frame}/{key}</DataItem>'
+                )
+
+            attributes = [
+                f'<Attribute Name="velocity" AttributeType="Vector" Center="Node">'
+                f"{item('v', f'{n} {dim}')}</Attribute>",
+                f'<Attribute Name="pressure" AttributeType="Scalar" Center="Node">'
+                f"{item('p', n, size='8')}</Attribute>",
+                f'<Attribute Name="density" AttributeType="Scalar" Center="Node">'
+                f"{item('rho', n)}</Attribute>",
+                f'<Attribute Name="id" AttributeType="Scalar" Center="Node">'
+                f"{item('id', n, 'Int', '4')}</Attribute>",
+                f'<Attribute Name="kind" AttributeType="Scalar" Center="Node">'
+                f"{item('body', n, 'Int', '4')}</Attribute>",
+            ]
+            grids.append(
+                f'<Grid Name="frame{name}" GridType="Uniform">'
+                f'<Time Value="{float(group.attrs["time"])!r}"/>'
+                f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>'
+                f'<Geometry GeometryType="{"XY" if dim == 2 else "XYZ"}">'
+                f"{item('x', f'{n} {dim}')}</Geometry>" + "".join(attributes) + "</Grid>"
+            )
+    text = (
+        '<?xml version="1.0"?>\n<Xdmf Version="2.0"><Domain>'
+        '<Grid Name="particles" GridType="Collection" CollectionType="Temporal">\n'
+        + "\n".join(grids)
+        + "\n</Grid></Domain></Xdmf>\n"
+    )
+    target.write_text(text)
+    return target
+
+
+def _pick_frames(path, times):
+    available = frames(path)
+    if not times:
+        step = max(1, (len(available) - 1) // 5)
+        chosen = available[::step]
+        if chosen[-1] != available[-1]:
+            chosen.append(available[-1])
+        return chosen
+    out = []
+    for t in times:
+        out.append(min(available, key=lambda item: abs(item[1] - t)))
+    return out
+
+
+def render(path, field: str = "pressure", times=None, out_dir=None, limits=None) -> list:
+    """PNG snapshots of the chosen frames (default: six spread over the run), particles
+    coloured by ``field`` (pressure, density, velocity), with a colour bar and the time.
+    2D: points (walls grey); 3D: an off-screen point cloud. Returns the written paths."""
+    if field not in FIELDS:
+        raise ValueError(f"--field={field}: allowed {', '.join(FIELDS)}")
+    path = Path(path)
+    out_dir = Path(out_dir) if out_dir is not None else path.parent
+    out_dir.mkdir(parents=True, exist_ok=True)
+    key, label = FIELDS[field]
+    written = []
+    with h5py.File(path) as f:
+        dim = int(f.attrs["dim"])
+        scene = json.loads(f.attrs["scene"])
+        chosen = _pick_frames(path, times)
+        values = {}
+        for name, _ in chosen:
+            data = _frame_arrays(f["frames"][name])
+            value = np.linalg.norm(data[key], axis=1) if data[key].ndim == 2 else data[key]
+            values[name] = (data, value)
+        fluid_values = np.concatenate([v[data["body"] == -1] for data, v in values.values()])
+        if limits is None:
+            limits = np.nanpercentile(fluid_values, [1, 99]) if len(fluid_values) else (0, 1)
+        for name, t in chosen:
+            data, value = values[name]
+            file = out_dir / f"{path.stem}_{field}_t{t:.3f}s.png"
+            if dim == 2:
+                _render_2d(file, data, value, label, t, limits, scene["dx"])
+            else:
+                _render_3d(file, data, value, label, t, limits)
+            written.append(file)
+    return written
+
+
+def _render_2d(file, data, value, label, t, limits, dx):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x, body = data["x"], data["body"]
+    fluid, walls = body == -1, body >= 0
+    span = np.ptp(x[body != -2], axis=0)
+    width = 10.0
+    height = max(2.0, min(8.0, width * span[1] / max(span[0], 1e-9) + 1.2))
+    fig, ax = plt.subplots(figsize=(width, height), dpi=120)
+    wall_points = ax.scatter(x[walls, 0], x[walls, 1], c="0.6", marker="s", linewidths=0)
+    points = ax.scatter(
+        x[fluid, 0],
+        x[fluid, 1],
+        c=value[fluid],
+        cmap="viridis",
+        vmin=limits[0],
+        vmax=limits[1],
+        linewidths=0,
+    )
+    fig.colorbar(points, ax=ax, label=label, fraction=0.025, pad=0.01)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"t = {t:.3f} s")
+    fig.tight_layout()
+    # one particle = a dot of diameter dx on the page (marker sizes are in points^2)
+    fig.canvas.draw()
+    extent = ax.get_window_extent()
+    points_per_metre = extent.width / np.ptp(ax.get_xlim()) * 72.0 / fig.dpi
+    diameter = max(points_per_metre * dx, 0.5)
+    wall_points.set_sizes([diameter**2])
+    points.set_sizes([(0.9 * diameter) ** 2])
+    fig.savefig(file)
+    plt.close(fig)
+
+
+def _render_3d(file, data, value, label, t, limits):
+    os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
+    import pyvista as pv
+    import vtk
+
+    vtk.vtkObject.GlobalWarningDisplayOff()  # no "bad X server connection" noise off-screen
+    x, body = data["x"], data["body"]
+    plotter = pv.Plotter(off_screen=True, window_size=(1200, 800))
+    walls = body >= 0
+    if walls.any():
+        plotter.add_mesh(
+            pv.PolyData(x[walls].astype(np.float64)),
+            color="lightgrey",
+            opacity=0.15,
+            point_size=2,
+            render_points_as_spheres=False,
+        )
+    fluid = body == -1
+    cloud = pv.PolyData(x[fluid].astype(np.float64))
+    cloud.point_data[label] = value[fluid]
+    plotter.add_mesh(
+        cloud,
+        scalars=label,
+        clim=list(limits),
+        point_size=5,
+        render_points_as_spheres=True,
+        cmap="viridis",
+    )
+    plotter.add_text(f"t = {t:.3f} s", font_size=14)
+    plotter.view_isometric()
+    plotter.screenshot(str(file))
+    plotter.close()
+
+
+def series_names(path) -> dict:
+    """{name: group} of a run file's series (force bodies and probes)."""
+    with h5py.File(path) as f:
+        if "series" not in f:
+            return {}
+        return {name: group for group in f["series"] for name in f["series"][group]}
+
+
+def plot(path, names=None, out_dir=None) -> list:
+    """A PNG time-series plot per named probe or force body (default: all)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    out_dir = Path(out_dir) if out_dir is not None else path.parent
+    out_dir.mkdir(parents=True, exist_ok=True)
+    available = series_names(path)
+    names = list(names) if names else list(available)
+    unknown = [n for n in names if n not in available]
+    if unknown:
+        raise ValueError(f"series={unknown[0]!r}: allowed {', '.join(available) or 'none'}")
+    written = []
+    with h5py.File(path) as f:
+        for name in names:
+            dataset = f[f"series/{available[name]}/{name}"]
+            rows = dataset[:]
+            columns = json.loads(dataset.attrs["columns"])
+            fig, ax = plt.subplots(figsize=(8, 4.5), dpi=120)
+            for k, column in enumerate(columns[1:], start=1):
+                ax.plot(rows[:, 0], rows[:, k], label=column, linewidth=1.0)
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel(_unit(available[name], columns[1]))
+            ax.set_title(f"{available[name]}: {name}")
+            ax.grid(alpha=0.3)
+            ax.legend()
+            fig.tight_layout()
+            file = out_dir / f"{path.stem}_{name}.png"
+            fig.savefig(file)
+            plt.close(fig)
+            written.append(file)
+    return written
+
+
+def _unit(group, column):
+    if group == "force":
+        return "force [N] / torque [N m] (per unit depth in 2D)"
+    return {"p": "pressure [Pa]", "elevation": "elevation [m]"}.get(column, "velocity [m/s]")
