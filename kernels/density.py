@@ -1,10 +1,12 @@
-"""Density pass: continuity, Shepard filter, or plain summation (``features.density``).
+"""Density pass: continuity with a Shepard filter every N steps or every step, or summation.
 
-* "continuity": rho_i^{n+1} = rho_i^n + dt rho_i^n sum_j (m / rho_j) v_ij . grad_i W_ij, with the
-  half-step velocities v^{n+1/2} at x^{n+1}; every ``shepard_interval``-th step (when
-  ``shepard_reinit``) the Shepard filter below replaces it.
-* "shepard": the Shepard filter (Colagrossi & Landrini 2003) every step:
-  rho_i = sum_j m W_ij / sum_j (m / rho_j) W_ij.
+* "continuity": rho_i^{n+1} = S_i + dt rho_i^n sum_j (m / rho_j) v_ij . grad_i W_ij, with the
+  half-step velocities v^{n+1/2} at x^{n+1}; S_i = rho_i^n, except every ``shepard_interval``-th
+  step (when ``shepard_reinit``), where S_i is the Shepard filter (Colagrossi & Landrini 2003)
+  S_i = sum_j m W_ij / sum_j (m / rho_j) W_ij of the current densities.
+* "shepard": the same with the Shepard filter every step (Shepard-normalised summation of the
+  continuity densities). The filter alone is a weighted mean of the rho_j and would never see a
+  compression; the continuity increment carries it.
 * "summation": rho_i = sum_j m W_ij (verification only: deficient at a free surface).
 Sums run over fluid and wall neighbours, j = i included (it adds nothing to the continuity sum).
 The result goes to ``rho_new`` and is accepted by a second launch, so every thread reads the
@@ -55,7 +57,7 @@ def make_density_kernels(features):
                     d = tk.pair_vector(xi, s.x[j], p)
                     r = wp.length(d)
                     if r < p.support_radius:
-                        if wp.static(mode == "continuity"):
+                        if wp.static(mode != "summation"):
                             divergence += (p.particle_mass / s.rho[j]) * wp.dot(
                                 vi - s.v[j], tk.kernel_gradient(d, r, p)
                             )
@@ -65,10 +67,11 @@ def make_density_kernels(features):
                             volume_sum += p.particle_mass / s.rho[j] * wij
         if wp.static(mode == "summation"):
             w.rho_new[i] = mass_sum
-        elif filter_step:
-            w.rho_new[i] = mass_sum / volume_sum
         else:
-            w.rho_new[i] = rho_i + real(clock[DT]) * rho_i * divergence
+            start = rho_i
+            if filter_step:
+                start = mass_sum / volume_sum
+            w.rho_new[i] = start + real(clock[DT]) * rho_i * divergence
 
     @wp.kernel(module="unique", enable_backward=False)
     def accept_density(s: State, w: Scratch):

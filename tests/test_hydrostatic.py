@@ -18,10 +18,13 @@ from warpsph.run import run
 G, RHO0 = 9.81, 1000.0
 
 
-def check_tank(tmp_path, dim, dx, depth, width, end_time, ratio, tolerance, device):
+def check_tank(
+    tmp_path, dim, dx, depth, width, end_time, ratio, tolerance, device, density="continuity"
+):
     scene = build_scene(
         "hydrostatic_tank",
         [
+            f"density={density}",
             f"dim={dim}",
             f"depth={depth}",
             f"width={width}",
@@ -93,6 +96,11 @@ def test_hydrostatic_tank_2d_default_smoothing_ratio(tmp_path, device):
     """At h = 1.3 dx the lattice gradient moment is 0.974 (test_kernels), so the equilibrium
     pressure sits ~3 % high at this resolution: documented in docs/accuracy.md."""
     check_tank(tmp_path, 2, 0.02, 0.5, 0.5, 1.0, 1.3, 0.04, device)
+
+
+def test_hydrostatic_tank_2d_shepard_every_step(tmp_path, device):
+    """Continuity with the Shepard filter every step holds the same hydrostatic profile."""
+    check_tank(tmp_path, 2, 0.02, 0.5, 0.5, 1.0, 1.5, 0.02, device, density="shepard")
 
 
 @pytest.mark.parametrize("dx", [0.025])
