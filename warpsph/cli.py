@@ -152,6 +152,13 @@ def _parser() -> argparse.ArgumentParser:
         metavar=("MIN", "MAX"),
         help="colour range (default 1st..99th percentile of the fluid)",
     )
+    render.add_argument(
+        "--window",
+        type=float,
+        nargs=4,
+        metavar=("XMIN", "XMAX", "YMIN", "YMAX"),
+        help="2D: the region to show [m] (default: all particles)",
+    )
     render.add_argument("--out", help="folder (default: the run file's folder)")
 
     plot = sub.add_parser(
@@ -182,7 +189,9 @@ def main(argv=None) -> int:
         if args.command == "render":
             from .post import render
 
-            for path in render(args.file, args.field, args.times, args.out, args.range):
+            for path in render(
+                args.file, args.field, args.times, args.out, args.range, args.window
+            ):
                 print(f"wrote {path}")
             return 0
         if args.command == "plot":

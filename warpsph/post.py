@@ -130,10 +130,13 @@ def _pick_frames(path, times):
     return out
 
 
-def render(path, field: str = "pressure", times=None, out_dir=None, limits=None) -> list:
+def render(
+    path, field: str = "pressure", times=None, out_dir=None, limits=None, window=None
+) -> list:
     """PNG snapshots of the chosen frames (default: six spread over the run), particles
     coloured by ``field`` (pressure, density, velocity), with a colour bar and the time.
-    2D: points (walls grey); 3D: an off-screen point cloud. Returns the written paths."""
+    2D: points (walls grey), ``window`` = (xmin, xmax, ymin, ymax) [m] crops the view;
+    3D: an off-screen point cloud. Returns the written paths."""
     if field not in FIELDS:
         raise ValueError(f"--field={field}: allowed {', '.join(FIELDS)}")
     path = Path(path)
@@ -157,14 +160,14 @@ def render(path, field: str = "pressure", times=None, out_dir=None, limits=None)
             data, value = values[name]
             file = out_dir / f"{path.stem}_{field}_t{t:.3f}s.png"
             if dim == 2:
-                _render_2d(file, data, value, label, t, limits, scene["dx"])
+                _render_2d(file, data, value, label, t, limits, scene["dx"], window)
             else:
                 _render_3d(file, data, value, label, t, limits)
             written.append(file)
     return written
 
 
-def _render_2d(file, data, value, label, t, limits, dx):
+def _render_2d(file, data, value, label, t, limits, dx, window=None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -173,6 +176,8 @@ def _render_2d(file, data, value, label, t, limits, dx):
     x, body = data["x"], data["body"]
     fluid, walls = body == -1, body >= 0
     span = np.ptp(x[body != -2], axis=0)
+    if window is not None:
+        span = np.array([window[1] - window[0], window[3] - window[2]])
     width = 10.0
     height = max(2.0, min(8.0, width * span[1] / max(span[0], 1e-9) + 1.2))
     fig, ax = plt.subplots(figsize=(width, height), dpi=120)
@@ -188,6 +193,9 @@ def _render_2d(file, data, value, label, t, limits, dx):
     )
     fig.colorbar(points, ax=ax, label=label, fraction=0.025, pad=0.01)
     ax.set_aspect("equal")
+    if window is not None:
+        ax.set_xlim(window[0], window[1])
+        ax.set_ylim(window[2], window[3])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"t = {t:.3f} s")
