@@ -35,10 +35,12 @@ def make_probe_kernels(features):
     Params = tk.Params
 
     @wp.func
-    def colour(point: vec, s: State, w: Scratch, p: Params) -> real:
-        """sum_j V_j W(point - x_j) over fluid neighbours."""
+    def gather(point: vec, s: State, w: Scratch, p: Params):
+        """sum_j V_j W, sum_j V_j p_j W and sum_j V_j v_j W over the fluid neighbours of point."""
         c = tk.cell_coords(point, p)
-        total = real(0.0)
+        weight = real(0.0)
+        pressure = real(0.0)
+        velocity = vec()
         for row in range(wp.static(tk.rows)):
             for segment in range(wp.static(tk.segments)):
                 span = tk.neighbour_range(c, row, segment, p, w.cell_start)
@@ -46,8 +48,11 @@ def make_probe_kernels(features):
                     if s.body[j] == FLUID:
                         r = wp.length(tk.pair_vector(point, s.x[j], p))
                         if r < p.support_radius:
-                            total += p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
-        return total
+                            vw = p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
+                            weight += vw
+                            pressure += vw * tk.pressure(s.rho[j], p)
+                            velocity += s.v[j] * vw
+        return weight, pressure, velocity
 
     @wp.kernel(module="unique", enable_backward=False)
     def sample_probes(
@@ -76,7 +81,7 @@ def make_probe_kernels(features):
             for n in range(count):
                 sample = point + vec()
                 sample[wp.static(dim - 1)] = point[wp.static(dim - 1)] + real(n) * step
-                wetness = colour(sample, s, w, p)
+                wetness, unused_pressure, unused_velocity = gather(sample, s, w, p)
                 if wetness >= real(0.5):
                     level = wp.float64(sample[wp.static(dim - 1)])
                     previous = wetness
@@ -86,21 +91,7 @@ def make_probe_kernels(features):
                     previous = real(0.0)
             w.sample_values[base] = level
             return
-        c = tk.cell_coords(point, p)
-        weight = real(0.0)
-        pressure = real(0.0)
-        velocity = vec()
-        for row_ in range(wp.static(tk.rows)):
-            for segment in range(wp.static(tk.segments)):
-                span = tk.neighbour_range(c, row_, segment, p, w.cell_start)
-                for j in range(span[0], span[1]):
-                    if s.body[j] == FLUID:
-                        r = wp.length(tk.pair_vector(point, s.x[j], p))
-                        if r < p.support_radius:
-                            vw = p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
-                            weight += vw
-                            pressure += vw * tk.pressure(s.rho[j], p)
-                            velocity += s.v[j] * vw
+        weight, pressure, velocity = gather(point, s, w, p)
         if kind == PROBE_PRESSURE:
             value = wp.float64(wp.nan)
             if weight > real(0.0):
