@@ -124,6 +124,8 @@ def make_integration_kernels(features):
             b = s.body[i]
             if b == LOST:
                 lost += 1
+                if not wp.isfinite(wp.length(s.x[i])):
+                    nonfinite += 1  # went non-finite and was flagged by the grid: not "lost"
             elif b == FLUID:
                 v = s.v[i] + s.a[i] * (real(0.5) * dt)
                 s.v[i] = v

@@ -178,3 +178,43 @@ def test_cli_errors_on_outputs(tmp_path):
     assert main(["export", str(tmp_path / "missing.h5"), "--vtk"]) == 2
     assert main(["run", "--restart", str(tmp_path / "missing.h5")]) == 2
     assert main(["run"]) == 2
+
+
+def test_unstable_run_exits_1_and_keeps_the_frames(tmp_path, monkeypatch, capsys):
+    """A state that turns non-finite halts the run on the device; the CLI says where and exits 1,
+    and the frames written before stay readable."""
+    import warpsph.run as run_module
+
+    original = run_module.Solver.advance_to
+
+    def poisoned(self, target):
+        if target > 0.015:  # after the first frame: one fluid particle's velocity becomes NaN
+            state = self.states[self.current]
+            v = state.v.numpy()
+            v[np.flatnonzero(state.body.numpy() == -1)[0]] = np.nan
+            state.v.assign(v)
+        return original(self, target)
+
+    monkeypatch.setattr(run_module.Solver, "advance_to", poisoned)
+    code = main(
+        [
+            "run",
+            "hydrostatic_tank",
+            "--dx",
+            "0.05",
+            "--t-end",
+            "0.05",
+            "--quiet",
+            "--set",
+            "output_interval=0.01",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 1
+    message = capsys.readouterr().err.strip().splitlines()[-1]
+    assert message.startswith("warpsph: run failed: non-finite state at t = ")
+    assert "lower cfl" in message
+    with h5py.File(tmp_path / "hydrostatic_tank.h5") as f:
+        times = [f["frames"][k].attrs["time"] for k in sorted(f["frames"])]
+    assert times == pytest.approx([0.0, 0.01])
