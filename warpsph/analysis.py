@@ -51,3 +51,12 @@ def _scene_dx(f) -> float:
     import json
 
     return float(json.loads(f.attrs["scene"])["dx"])
+
+
+def read_reference(path) -> dict:
+    """A validation CSV (``#`` source lines, one header row, numbers) as {column: array}."""
+    with open(path) as handle:
+        lines = [line.strip() for line in handle if line.strip() and not line.startswith("#")]
+    header = lines[0].split(",")
+    values = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return {name: values[:, k] for k, name in enumerate(header)}

@@ -227,7 +227,7 @@ def _require_file(path) -> None:
 
 def _run(args) -> int:
     from .post import write_xdmf
-    from .recorder import read_scene_json
+    from .recorder import read_attribute, read_scene_json
     from .run import run
     from .solver import SimulationError
 
@@ -243,6 +243,7 @@ def _run(args) -> int:
             scene.set("end_time", str(args.t_end))
         scene.validate()
         out = Path(args.restart)
+        name = read_attribute(out, "scenario")
     else:
         if args.scenario is None:
             raise SceneError(
@@ -250,6 +251,7 @@ def _run(args) -> int:
             )
         scene = build_scene(args.scenario, args.set, args.dx, args.t_end, args.precision)
         out = Path(args.out) / f"{args.scenario}.h5"
+        name = args.scenario
     try:
         result = run(
             scene,
@@ -258,6 +260,7 @@ def _run(args) -> int:
             quiet=args.quiet,
             use_graph=not args.no_graph,
             restart=bool(args.restart),
+            metadata={"scenario": name},
         )
     except SimulationError as error:
         print(f"warpsph: run failed: {error}", file=sys.stderr)
@@ -267,7 +270,26 @@ def _run(args) -> int:
             write_xdmf(out)
     print(result.summary_line())
     print(f"wrote {result.path}")
+    _report(name, out)
     return 0
+
+
+def _report(name: str | None, out: Path) -> None:
+    """Print and save the scenario's comparison with its reference data, where it has one."""
+    import json
+
+    if name not in scenario_names():
+        return
+    module = load_scenario(name)
+    if not hasattr(module, "report"):
+        return
+    metrics = module.report(out)
+    target = out.with_name(f"{out.stem}_metrics.json")
+    target.write_text(json.dumps(metrics, indent=2) + "\n")
+    for key, value in metrics.items():
+        if not isinstance(value, list):
+            print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+    print(f"wrote {target}")
 
 
 if __name__ == "__main__":

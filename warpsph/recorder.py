@@ -1,8 +1,8 @@
 """HDF5 recorder: one file per run, flushed after every frame so a crash loses nothing written.
 
 Layout:
-  /            attrs: scene (JSON), warpsph_version, warp_version, device, precision, dim,
-               particle_count, body_names (JSON), created, summary (JSON, at the end)
+  /            attrs: scene (JSON), scenario, warpsph_version, warp_version, device, precision,
+               dim, particle_count, body_names (JSON), created, summary (JSON, at the end)
   /frames/NNNNNN   attrs: time [s], step, dt_stable [s], next_sample [s];
                datasets x [m], v [m/s], a [m/s^2], rho [kg/m^3], p [Pa], id, body (-1 fluid,
                -2 lost, k = scene.bodies[k]).
@@ -37,8 +37,10 @@ class Recorder:
         self.frame_count = len(self.frames)
 
     @classmethod
-    def create(cls, path, scene, device: str, particle_count: int, series: dict) -> Recorder:
-        """``series``: {(group, name): [column names]}."""
+    def create(
+        cls, path, scene, device: str, particle_count: int, series: dict, metadata: dict
+    ) -> Recorder:
+        """``series``: {(group, name): [column names]}; ``metadata``: extra root attributes."""
         file = h5py.File(path, "w")
         attrs = file.attrs
         attrs["scene"] = scene.to_json()
@@ -50,6 +52,8 @@ class Recorder:
         attrs["particle_count"] = particle_count
         attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
         attrs["body_names"] = json.dumps([b.name for b in scene.bodies])
+        for key, value in metadata.items():
+            attrs[key] = value
         file.create_group("frames")
         for (group, name), columns in series.items():
             dataset = file.create_dataset(
@@ -147,3 +151,8 @@ def read_frame(path, index: int = -1) -> dict:
 def read_scene_json(path) -> str:
     with h5py.File(path) as f:
         return f.attrs["scene"]
+
+
+def read_attribute(path, key: str, default=None):
+    with h5py.File(path) as f:
+        return f.attrs.get(key, default)

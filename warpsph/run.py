@@ -90,9 +90,11 @@ def run(
     quiet: bool = False,
     use_graph: bool = True,
     restart: bool = False,
+    metadata: dict | None = None,
 ) -> RunResult:
     """Run ``scene`` to its end time, writing the run file ``out`` (.h5) if given.
 
+    ``metadata``: extra attributes of a new run file (e.g. the scenario name).
     ``restart``: continue the run file ``out`` from its last frame (``scene`` is then normally
     the file's own scene, possibly with a later end time); frames and series are appended and
     the trajectory is the one an uninterrupted run would have followed.
@@ -110,7 +112,12 @@ def run(
         else:
             Path(out).parent.mkdir(parents=True, exist_ok=True)
             recorder = Recorder.create(
-                out, scene, solver.device, model.particle_count, solver.series_columns()
+                out,
+                scene,
+                solver.device,
+                model.particle_count,
+                solver.series_columns(),
+                metadata or {},
             )
             recorder.write_frame(frame_attrs(solver), solver.fields())
     progress = Progress(solver.time, scene.end_time, model.particle_count, enabled=not quiet)

@@ -1,0 +1,97 @@
+"""Classic dry dam break: a water column a wide and 2a high collapses onto a dry bed (2D).
+
+Martin & Moyce 1952 (a = 2.25 in = 0.05715 m, Table 2 front, Table 6 residual column height,
+Fig. 3 digitisations), Koshizuka & Oka 1996 (experiment), Ritter 1892 (upper bound of the front).
+Front Z = x_front / a against T = t sqrt(2 g / a); column height H = eta / (2a) at the back wall
+against tau = t sqrt(g / a). The tank is 6a long, so the front meets the far wall only at
+T ~ 4.3, after the end time (t = 0.22 s: T = 4.1, tau = 2.9).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene, Tank
+
+COLUMN_WIDTH = 0.05715  # a [m]
+G = 9.81
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "validation" / "dry_dam_break"
+
+
+def build(
+    dx: float = COLUMN_WIDTH / 40,
+    width: float = COLUMN_WIDTH,
+    end_time: float = 0.22,
+    q1: float = 0.05,
+    q2: float = 0.0,
+) -> Scene:
+    a = width
+    water = Fluid(
+        rest_density=1000.0,
+        viscosity=1.0e-3,
+        eos=Murnaghan(gamma=7.0, max_speed=2.0 * (2.0 * G * a) ** 0.5),
+        artificial_viscosity=ArtificialViscosity(q1=q1, q2=q2),
+    )
+    scene = Scene(dim=2, dx=dx, end_time=end_time, output_interval=end_time / 50, gravity=(0.0, -G))
+    scene.add_fluid(water, Box((0.0, 0.0), (a, 2.0 * a)))
+    scene.add_walls(Tank((0.0, 0.0), (6.0 * a, 3.0 * a)), name="tank")
+    return scene
+
+
+def front_and_height(path):
+    """(t [s], x_front [m], eta [m]) per frame: the largest x of a fluid particle + dx/2, and the
+    highest fluid particle within 2 dx of the back wall + dx/2 (the residual column)."""
+    import h5py
+
+    from warpsph.scene import Scene as SceneType
+
+    with h5py.File(path) as f:
+        scene = SceneType.from_json(f.attrs["scene"])
+        dx = scene.dx
+        rows = []
+        for name in sorted(f["frames"]):
+            group = f["frames"][name]
+            x, body = group["x"][:], group["body"][:]
+            fluid = x[body == -1]
+            back = fluid[fluid[:, 0] < 2.0 * dx]
+            eta = back[:, 1].max() + 0.5 * dx if len(back) else 0.0
+            rows.append((group.attrs["time"], fluid[:, 0].max() + 0.5 * dx, eta))
+    return np.array(rows), scene
+
+
+def read_data(name):
+    from warpsph.analysis import read_reference
+
+    return read_reference(DATA / name)
+
+
+def report(path) -> dict:
+    """Errors of Z(T) and H(tau) against Martin & Moyce (Table 2, Table 6) and the Ritter bound."""
+    rows, scene = front_and_height(path)
+    a = scene.fluids[0].shape.hi[0] - scene.fluids[0].shape.lo[0]
+    t, front, eta = rows.T
+    big_t, z = t * np.sqrt(2 * G / a), front / a
+    tau, h = t * np.sqrt(G / a), eta / (2 * a)
+    table2 = read_data("martin_moyce1952_table2_front_n2.csv")
+    table6 = read_data("martin_moyce1952_table6_column_height_n2.csv")
+    window = (table2["T"] >= 1.0) & (table2["T"] <= min(2.5, big_t.max()))
+    z_sim = np.interp(table2["T"][window], big_t, z)
+    z_err = z_sim / table2["Z"][window] - 1.0
+    hwin = table6["tau"] <= tau.max()
+    h_sim = np.interp(table6["tau"][hwin], tau, h)
+    h_err = h_sim / table6["H"][hwin] - 1.0
+    return {
+        "front_T": table2["T"][window].tolist(),
+        "front_Z": z_sim.tolist(),
+        "front_max_rel_error": float(np.abs(z_err).max()),
+        "front_mean_rel_error": float(np.abs(z_err).mean()),
+        "height_max_rel_error": float(np.abs(h_err).max()),
+        "height_mean_rel_error": float(np.abs(h_err).mean()),
+        "below_ritter": bool(np.all(z <= (1.0 + 2.0 * big_t) * (1.0 + 1e-6))),
+    }
+
+
+if __name__ == "__main__":
+    from warpsph.cli import main
+
+    raise SystemExit(main(["run", "dam_break_dry_2d", *__import__("sys").argv[1:]]))
