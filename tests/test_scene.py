@@ -121,3 +121,14 @@ def test_cli_usage_errors_exit_2(tmp_path):
         [sys.executable, "-m", "warpsph.cli", "list"], capture_output=True, text=True
     )
     assert listing.returncode == 0 and "dam_break_wet_2d" in listing.stdout
+
+
+def test_vector_options_from_the_command_line():
+    scene = build_scene("hydrostatic_tank", ["gravity=0,-5", "domain=-0.2,-0.2,0.8,1.0"])
+    assert scene.gravity == (0.0, -5.0)
+    assert scene.domain == ((-0.2, -0.2), (0.8, 1.0))
+    assert build_scene("hydrostatic_tank", ["periodic=true,false"]).periodic == (True, False)
+    with pytest.raises(SceneError, match=r"^gravity='0': allowed 2 comma-separated numbers"):
+        build_scene("hydrostatic_tank", ["gravity=0"])
+    with pytest.raises(SceneError, match=r"^periodic='yes,no': allowed 2 comma-separated booleans"):
+        build_scene("hydrostatic_tank", ["periodic=yes,no"])

@@ -434,9 +434,16 @@ class Scene:
         "q2": ("artificial_viscosity",),
     }
 
+    VECTORS = {"gravity": float, "periodic": bool, "domain": float}
+
     def set(self, key: str, text: str) -> Scene:
-        """Apply a ``--set key=value`` override (scene option or material property)."""
-        if key in self.SETTABLE:
+        """Apply a ``--set key=value`` override (scene option or material property).
+
+        Vectors are comma-separated: ``gravity=0,-9.81``, ``periodic=true,false``,
+        ``domain=x0,y0,x1,y1`` (lo then hi)."""
+        if key in self.VECTORS:
+            setattr(self, key, _parse_vector(key, text, self.VECTORS[key], self.dim))
+        elif key in self.SETTABLE:
             setattr(self, key, _parse(key, text, getattr(self, key)))
         elif key in self.MATERIAL:
             for block in self.fluids:
@@ -449,7 +456,7 @@ class Scene:
                 elif key == "max_speed":
                     block.fluid.eos.sound_speed = None
         else:
-            allowed = ", ".join(self.SETTABLE + tuple(self.MATERIAL))
+            allowed = ", ".join(self.SETTABLE + tuple(self.VECTORS) + tuple(self.MATERIAL))
             raise SceneError(f"--set {key}={text}: unknown option; allowed {allowed}")
         return self
 
@@ -463,6 +470,27 @@ class Scene:
     @classmethod
     def from_json(cls, text: str) -> Scene:
         return _decode(json.loads(text))
+
+
+def _parse_vector(key: str, text: str, kind, dim: int):
+    parts = [p.strip() for p in text.split(",")]
+    count = 2 * dim if key == "domain" else dim
+    shape = "lo then hi, " if key == "domain" else ""
+    allowed = (
+        f"{count} comma-separated {'booleans' if kind is bool else 'numbers'} ({shape}dim={dim})"
+    )
+    require(len(parts) == count, key, text, allowed)
+    try:
+        if kind is bool:
+            require(
+                all(p.lower() in ("true", "false", "1", "0") for p in parts), key, text, allowed
+            )
+            values = tuple(p.lower() in ("true", "1") for p in parts)
+        else:
+            values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise SceneError(f"{key}={text!r}: allowed {allowed}") from None
+    return (values[:dim], values[dim:]) if key == "domain" else values
 
 
 def _parse(key: str, text: str, current):
