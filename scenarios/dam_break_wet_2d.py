@@ -1,11 +1,16 @@
 """Seed case A: 2D dam break over a wet bottom (Janosi et al. 2004, SPHERIC test 5).
 
 Reservoir 0.38 m long, h0 = 0.15 m deep, behind a thin gate at x = 0.38 m that is pulled up at
-1.5 m/s (SPHysics test 2, Crespo et al. 2008); downstream a wet bed of depth ``bed_depth``
-(0.018 m, or 0.038 m for the digitised outlines). The flume is cut at 2 m, far enough that the
-bore does not reach the end before 0.6 s. The gate plate is ceil(2h/dx) particles thick and
-starts at x = 0.38 m; the bed starts behind it.
+1.5 m/s (SPHysics test 2, Crespo et al. 2008), or removed at t = 0 (``gate="removed"``);
+downstream a wet bed of depth ``bed_depth`` (0.018 m, or 0.038 m for the digitised outlines).
+The flume is cut at 2 m, far enough that the bore does not reach the end before 0.6 s. The gate
+plate is ceil(2h/dx) particles thick and starts at x = 0.38 m; the bed starts behind it. Frames
+fall on the experiment's snapshot times as well as every 0.01 s.
 """
+
+from pathlib import Path
+
+import numpy as np
 
 from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Plate, Scene, Tank, Translate
 
@@ -13,41 +18,160 @@ RESERVOIR_LENGTH = 0.38
 RESERVOIR_DEPTH = 0.15
 FLUME_LENGTH = 2.0
 TANK_HEIGHT = 0.3
+SNAPSHOTS = (0.156, 0.219, 0.281, 0.343, 0.406, 0.468, 0.531, 0.593)
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "validation"
+DATA = DATA / "wet_bed_dam_break_janosi2004"
+G = 9.81
 
 
 def build(
     dx: float = 0.005,
     bed_depth: float = 0.018,
     gate_speed: float = 1.5,
+    gate: str = "lifted",
     end_time: float = 0.6,
     q1: float = 0.05,
     q2: float = 0.0,
 ) -> Scene:
-    g = 9.81
+    from warpsph.scene import require
+
+    require(gate in ("lifted", "removed"), "gate", gate, "lifted or removed")
     water = Fluid(
         rest_density=1000.0,
         viscosity=1.0e-3,
-        eos=Murnaghan(gamma=7.0, max_speed=2.5 * (g * RESERVOIR_DEPTH) ** 0.5),
+        eos=Murnaghan(gamma=7.0, max_speed=2.5 * (G * RESERVOIR_DEPTH) ** 0.5),
         artificial_viscosity=ArtificialViscosity(q1=q1, q2=q2),
     )
-    scene = Scene(dim=2, dx=dx, end_time=end_time, output_interval=0.01, gravity=(0.0, -g))
+    scene = Scene(
+        dim=2,
+        dx=dx,
+        end_time=end_time,
+        output_interval=0.01,
+        gravity=(0.0, -G),
+        snapshot_times=tuple(t for t in SNAPSHOTS if t <= end_time),
+    )
     layers = scene.wall_layers
     gate_end = RESERVOIR_LENGTH + layers * dx
     scene.add_fluid(water, Box((0.0, 0.0), (RESERVOIR_LENGTH, RESERVOIR_DEPTH)))
     scene.add_fluid(water, Box((gate_end, 0.0), (FLUME_LENGTH, bed_depth)))
     scene.add_walls(Tank((0.0, 0.0), (FLUME_LENGTH, TANK_HEIGHT)), name="flume")
-    scene.add_wall(
-        Plate(x=RESERVOIR_LENGTH, bottom=0.0, top=RESERVOIR_DEPTH + 0.01),
-        name="gate",
-        motion=Translate((0.0, gate_speed)),
-    )
-    rise = gate_speed * end_time
+    rise = 0.0
+    if gate == "lifted":
+        scene.add_wall(
+            Plate(x=RESERVOIR_LENGTH, bottom=0.0, top=RESERVOIR_DEPTH + 0.01),
+            name="gate",
+            motion=Translate((0.0, gate_speed)),
+        )
+        rise = gate_speed * end_time
     margin = 2 * layers * dx
-    scene.domain = (
-        (-margin, -margin),
-        (FLUME_LENGTH + margin, max(TANK_HEIGHT, RESERVOIR_DEPTH + 0.01 + rise) + margin),
-    )
+    top = max(TANK_HEIGHT, RESERVOIR_DEPTH + 0.01 + rise) + margin
+    scene.domain = ((-margin, -margin), (FLUME_LENGTH + margin, top))
     return scene
+
+
+def stoker(bed_depth: float) -> dict:
+    """Stoker's bore for this bed depth: speed S [m/s] and position from the gate per time."""
+    from warpsph.analysis import read_reference
+
+    table = read_reference(DATA / "stoker_wetbed_analytic_h0_0.15.csv")
+    rows = np.isclose(table["d_m"], bed_depth)
+    if not rows.any():
+        return {}
+    return {
+        "speed": float(table["S_m_per_s"][rows][0]),
+        "t": table["t_s"][rows],
+        "x": table["x_bore_from_gate_m"][rows],
+    }
+
+
+def fronts(path):
+    """(scene, times [s], front position from the gate [m]) of every frame: the largest x whose
+    surface height exceeds the bed depth + 1 cm (the definition of the derived data)."""
+    import h5py
+
+    from warpsph.analysis import front_position, surface_profile
+    from warpsph.scene import Scene as SceneType
+
+    with h5py.File(path) as f:
+        scene = SceneType.from_json(f.attrs["scene"])
+        bed = scene.fluids[1].shape.hi[1]
+        times, positions = [], []
+        for name in sorted(f["frames"]):
+            group = f["frames"][name]
+            centres, height = surface_profile(
+                group["x"][:], group["body"][:], scene.dx, 0.0, FLUME_LENGTH
+            )
+            times.append(group.attrs["time"])
+            positions.append(front_position(centres, height, bed + 0.01) - RESERVOIR_LENGTH)
+    return scene, np.array(times), np.array(positions)
+
+
+def report(path) -> dict:
+    """Front per snapshot (vs the derived d = 38 mm data and vs Stoker), bore speed vs Stoker,
+    RMS surface-height error over 0.38 <= x <= 1.04 m against the d = 38 mm outlines; writes the
+    snapshot PNGs (outlines drawn over them) and a front-position plot beside the run file."""
+    import h5py
+
+    from warpsph.analysis import read_reference, surface_profile, upper_envelope
+    from warpsph.post import plot_lines, render
+
+    scene, times, positions = fronts(path)
+    bed = scene.fluids[1].shape.hi[1]
+    snapshots = [t for t in SNAPSHOTS if t <= times.max() + 1e-9]
+    at = np.interp(snapshots, times, positions)
+    out = {"snapshot_t": snapshots, "front_from_gate_m": at.tolist()}
+    bore = stoker(round(bed, 3))
+    late = (times >= 0.2) & (times <= 0.55) & np.isfinite(positions)
+    if late.sum() >= 2:
+        out["bore_speed"] = float(np.polyfit(times[late], positions[late], 1)[0])
+        if bore:
+            out["bore_speed_stoker"] = bore["speed"]
+            out["bore_speed_rel_error"] = out["bore_speed"] / bore["speed"] - 1.0
+    overlays = {}
+    reference = []
+    if np.isclose(bed, 0.038):
+        derived = read_reference(DATA / "spheric_test5_janosi2004_d38mm_front_derived.csv")
+        measured = np.interp(snapshots, derived["t_s"], derived["front_from_gate_m"])
+        out["front_error_m"] = (at - measured).tolist()
+        out["front_max_abs_error_m"] = float(np.abs(at - measured).max())
+        outline = read_reference(DATA / "spheric_test5_janosi2004_d38mm_surface_profiles.csv")
+        rms = []
+        with h5py.File(path) as f:
+            for t in snapshots:
+                name = min(f["frames"], key=lambda k: abs(f["frames"][k].attrs["time"] - t))
+                group = f["frames"][name]
+                centres, height = surface_profile(
+                    group["x"][:], group["body"][:], scene.dx, 0.38, 1.04
+                )
+                rows = np.isclose(outline["t_s"], t)
+                ox, oy = outline["x_cm"][rows] / 100, outline["y_cm"][rows] / 100
+                overlays[t] = (ox, oy)
+                envelope = upper_envelope(ox, oy, centres, scene.dx)
+                ok = np.isfinite(envelope) & np.isfinite(height)
+                rms.append(float(np.sqrt(np.mean((height[ok] - envelope[ok]) ** 2))))
+        out["surface_rms_m"] = rms
+        out["surface_rms_max_m"] = max(rms)
+        reference.append(
+            ("Jánosi 2004 (derived front)", derived["t_s"], derived["front_from_gate_m"], "o")
+        )
+    if bore:
+        reference.append(("Stoker bore", bore["t"], bore["x"], "--"))
+    render(
+        path,
+        "pressure",
+        snapshots,
+        Path(path).parent,
+        window=(-0.03, 1.6, -0.03, 0.2),
+        overlays=overlays,
+    )
+    plot_lines(
+        Path(path).with_name(f"{Path(path).stem}_front.png"),
+        "front position",
+        [("warpsph", times, positions, "-"), *reference],
+        "t [s]",
+        "front from the gate [m]",
+    )
+    return out
 
 
 if __name__ == "__main__":

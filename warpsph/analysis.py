@@ -60,3 +60,33 @@ def read_reference(path) -> dict:
     header = lines[0].split(",")
     values = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
     return {name: values[:, k] for k, name in enumerate(header)}
+
+
+def surface_profile(x: np.ndarray, body: np.ndarray, dx: float, lo: float, hi: float):
+    """Upper envelope of the fluid in 2D: bin centres [m] and, per bin of width dx, the highest
+    fluid particle + dx/2 [m] (NaN where the bin holds no fluid)."""
+    edges = np.arange(lo, hi + 0.5 * dx, dx)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    fluid = x[body == -1]
+    index = np.floor((fluid[:, 0] - lo) / dx).astype(int)
+    keep = (index >= 0) & (index < len(centres))
+    height = np.full(len(centres), -np.inf)
+    np.maximum.at(height, index[keep], fluid[keep, 1] + 0.5 * dx)
+    height[~np.isfinite(height)] = np.nan
+    return centres, height
+
+
+def front_position(centres: np.ndarray, height: np.ndarray, level: float) -> float:
+    """Largest x whose surface height exceeds ``level`` (NaN if none)."""
+    above = np.flatnonzero(np.nan_to_num(height, nan=-np.inf) > level)
+    return float(centres[above[-1]]) if len(above) else float("nan")
+
+
+def upper_envelope(x: np.ndarray, y: np.ndarray, centres: np.ndarray, width: float) -> np.ndarray:
+    """Highest y of an outline (points x, y, possibly folding back) in bins around ``centres``."""
+    out = np.full(len(centres), np.nan)
+    for k, c in enumerate(centres):
+        inside = np.abs(x - c) <= 0.5 * width
+        if inside.any():
+            out[k] = y[inside].max()
+    return out

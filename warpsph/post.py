@@ -131,11 +131,18 @@ def _pick_frames(path, times):
 
 
 def render(
-    path, field: str = "pressure", times=None, out_dir=None, limits=None, window=None
+    path,
+    field: str = "pressure",
+    times=None,
+    out_dir=None,
+    limits=None,
+    window=None,
+    overlays=None,
 ) -> list:
     """PNG snapshots of the chosen frames (default: six spread over the run), particles
     coloured by ``field`` (pressure, density, velocity), with a colour bar and the time.
-    2D: points (walls grey), ``window`` = (xmin, xmax, ymin, ymax) [m] crops the view;
+    2D: points (walls grey), ``window`` = (xmin, xmax, ymin, ymax) [m] crops the view,
+    ``overlays`` = {time: (x, y)} draws a reference outline on the frame nearest that time;
     3D: an off-screen point cloud. Returns the written paths."""
     if field not in FIELDS:
         raise ValueError(f"--field={field}: allowed {', '.join(FIELDS)}")
@@ -160,14 +167,18 @@ def render(
             data, value = values[name]
             file = out_dir / f"{path.stem}_{field}_t{t:.3f}s.png"
             if dim == 2:
-                _render_2d(file, data, value, label, t, limits, scene["dx"], window)
+                outline = None
+                for when, line in (overlays or {}).items():
+                    if abs(when - t) < 1e-6:
+                        outline = line
+                _render_2d(file, data, value, label, t, limits, scene["dx"], window, outline)
             else:
                 _render_3d(file, data, value, label, t, limits)
             written.append(file)
     return written
 
 
-def _render_2d(file, data, value, label, t, limits, dx, window=None):
+def _render_2d(file, data, value, label, t, limits, dx, window=None, outline=None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -192,6 +203,9 @@ def _render_2d(file, data, value, label, t, limits, dx, window=None):
         linewidths=0,
     )
     fig.colorbar(points, ax=ax, label=label, fraction=0.025, pad=0.01)
+    if outline is not None:
+        ax.plot(outline[0], outline[1], color="black", linewidth=1.2, label="experiment")
+        ax.legend(loc="upper right")
     ax.set_aspect("equal")
     if window is not None:
         ax.set_xlim(window[0], window[1])
@@ -288,6 +302,27 @@ def plot(path, names=None, out_dir=None) -> list:
             plt.close(fig)
             written.append(file)
     return written
+
+
+def plot_lines(file, title, lines, xlabel, ylabel) -> Path:
+    """One PNG of several (label, x, y, style) series, e.g. a computed quantity and its data."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=120)
+    for label, x, y, style in lines:
+        ax.plot(x, y, style, label=label, linewidth=1.2, markersize=5)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(file)
+    plt.close(fig)
+    return Path(file)
 
 
 def _unit(group, column):

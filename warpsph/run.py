@@ -78,9 +78,15 @@ class Progress:
 
 
 def output_times(scene: Scene, start: float = 0.0) -> list:
+    """Frame times after ``start``: every output_interval, the end time and the snapshot times."""
     count = max(1, math.ceil(scene.end_time / scene.output_interval - 1e-9))
     times = [min((k + 1) * scene.output_interval, scene.end_time) for k in range(count)]
-    return [t for t in times if t > start + 1e-12]
+    times = sorted(set(times) | {float(t) for t in scene.snapshot_times})
+    merged = []
+    for t in times:  # drop near-duplicates (a snapshot within 1 us of a regular frame)
+        if not merged or t - merged[-1] > 1e-6:
+            merged.append(t)
+    return [t for t in merged if t > start + 1e-12]
 
 
 def run(

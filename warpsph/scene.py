@@ -206,13 +206,15 @@ class Scene:
     domain: (lo, hi) box; particles leaving it are flagged and excluded (None: fitted around the
     particles and the prescribed motions). periodic: per axis. hydrostatic_init: start each fluid
     block with the hydrostatic density of its own depth below its top. probe_interval: time
-    between probe samples (None: output_interval / 10).
+    between probe samples (None: output_interval / 10). snapshot_times: extra frame times [s]
+    (hit exactly, like the regular ones), e.g. the instants of an experiment's photographs.
     """
 
     dim: int = 2
     dx: float = 0.01
     end_time: float = 1.0
     output_interval: float = 0.01
+    snapshot_times: tuple = ()
     gravity: tuple = (0.0, -9.81)
     kernel: str = "wendland_c2"
     smoothing_ratio: float | None = None
@@ -255,6 +257,13 @@ class Scene:
     @property
     def sample_interval(self) -> float:
         """Time between probe samples [s]."""
+        for t in self.snapshot_times:
+            require(
+                _finite(t) and 0.0 < t <= self.end_time,
+                "snapshot_times",
+                t,
+                f"times in (0, end_time={self.end_time}] s",
+            )
         if self.probe_interval is not None:
             return self.probe_interval
         return self.output_interval / 10.0

@@ -1,0 +1,63 @@
+"""Wet-bed dam break (Janosi 2004) at a coarse resolution: the gate really moves and holds the
+water until it lifts; the front lies between the experiment and Ritter's dry-bed front; the
+report writes its metrics and pictures.
+
+The suggested tolerances of the validation issue (front +-0.02 m or 10 %) are not met yet: the
+computed front runs 4-11 cm ahead of the derived data (docs/validation.md).
+"""
+
+import json
+
+import h5py
+import numpy as np
+from warpsph.scenarios import dam_break_wet_2d as scenario
+
+from warpsph.cli import main
+
+
+def test_wet_bed_gate_front_and_report(tmp_path, capsys):
+    dx = 0.0095
+    code = main(
+        [
+            "run",
+            "dam_break_wet_2d",
+            "--dx",
+            str(dx),
+            "--t-end",
+            "0.3",
+            "--quiet",
+            "--set",
+            "bed_depth=0.038",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    assert "front_max_abs_error_m" in capsys.readouterr().out
+    run_file = tmp_path / "dam_break_wet_2d.h5"
+    with h5py.File(run_file) as f:
+        names = json.loads(f.attrs["body_names"])
+        frames = [f["frames"][k] for k in sorted(f["frames"])]
+        start = frames[0]
+        gate0 = start["x"][:][start["body"][:] == names.index("gate"), 1].min()
+        reservoir_ids = start["id"][:][(start["body"][:] == -1) & (start["x"][:, 0] < 0.38)]
+        gate_end = 0.38 + 3 * dx
+        times = []
+        for frame in frames:
+            t = frame.attrs["time"]
+            x, body, ids = frame["x"][:], frame["body"][:], frame["id"][:]
+            gate_bottom = x[body == names.index("gate"), 1].min() - 0.5 * dx
+            assert abs(gate_bottom - (gate0 - 0.5 * dx + 1.5 * t)) < 1e-4  # lifted at 1.5 m/s
+            passed = np.isin(ids, reservoir_ids) & (x[:, 0] > gate_end)
+            if t < 0.1:  # before the gate clears the water: only under it, never through it
+                assert np.all(x[passed, 1] < gate_bottom + 2 * dx)
+            times.append(t)
+    assert np.all(np.isin(scenario.SNAPSHOTS[:3], np.round(times, 9)))  # snapshot frames
+    metrics = json.loads((tmp_path / "dam_break_wet_2d_metrics.json").read_text())
+    fronts = np.array(metrics["front_from_gate_m"])
+    measured = fronts - np.array(metrics["front_error_m"])
+    ritter = 2.0 * np.sqrt(9.81 * 0.15) * np.array(metrics["snapshot_t"])
+    assert np.all(fronts >= measured) and np.all(fronts <= ritter)
+    assert all(np.isfinite(metrics["surface_rms_m"]))
+    assert (tmp_path / "dam_break_wet_2d_front.png").stat().st_size > 10_000
+    assert (tmp_path / "dam_break_wet_2d_pressure_t0.281s.png").is_file()
