@@ -7,15 +7,13 @@ against tau = t sqrt(g / a). The tank is 6a long, so the front meets the far wal
 T ~ 4.3, after the end time (t = 0.22 s: T = 4.1, tau = 2.9).
 """
 
-from pathlib import Path
-
 import numpy as np
 
 from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene, Tank
 
 COLUMN_WIDTH = 0.05715  # a [m]
 G = 9.81
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "validation" / "dry_dam_break"
+DATA = "dry_dam_break"
 
 
 def build(
@@ -60,9 +58,9 @@ def front_and_height(path):
 
 
 def read_data(name):
-    from warpsph.analysis import read_reference
+    from warpsph.analysis import read_reference, reference_file
 
-    return read_reference(DATA / name)
+    return read_reference(reference_file(DATA, name))
 
 
 def report(path) -> dict:

@@ -19,8 +19,7 @@ RESERVOIR_DEPTH = 0.15
 FLUME_LENGTH = 2.0
 TANK_HEIGHT = 0.3
 SNAPSHOTS = (0.156, 0.219, 0.281, 0.343, 0.406, 0.468, 0.531, 0.593)
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "validation"
-DATA = DATA / "wet_bed_dam_break_janosi2004"
+DATA = "wet_bed_dam_break_janosi2004"
 G = 9.81
 
 
@@ -71,9 +70,9 @@ def build(
 
 def stoker(bed_depth: float) -> dict:
     """Stoker's bore for this bed depth: speed S [m/s] and position from the gate per time."""
-    from warpsph.analysis import read_reference
+    from warpsph.analysis import read_reference, reference_file
 
-    table = read_reference(DATA / "stoker_wetbed_analytic_h0_0.15.csv")
+    table = read_reference(reference_file(DATA, "stoker_wetbed_analytic_h0_0.15.csv"))
     rows = np.isclose(table["d_m"], bed_depth)
     if not rows.any():
         return {}
@@ -112,7 +111,7 @@ def report(path) -> dict:
     snapshot PNGs (outlines drawn over them) and a front-position plot beside the run file."""
     import h5py
 
-    from warpsph.analysis import read_reference, surface_profile, upper_envelope
+    from warpsph.analysis import read_reference, reference_file, surface_profile, upper_envelope
     from warpsph.post import plot_lines, render
 
     scene, times, positions = fronts(path)
@@ -130,11 +129,15 @@ def report(path) -> dict:
     overlays = {}
     reference = []
     if np.isclose(bed, 0.038):
-        derived = read_reference(DATA / "spheric_test5_janosi2004_d38mm_front_derived.csv")
+        derived = read_reference(
+            reference_file(DATA, "spheric_test5_janosi2004_d38mm_front_derived.csv")
+        )
         measured = np.interp(snapshots, derived["t_s"], derived["front_from_gate_m"])
         out["front_error_m"] = (at - measured).tolist()
         out["front_max_abs_error_m"] = float(np.abs(at - measured).max())
-        outline = read_reference(DATA / "spheric_test5_janosi2004_d38mm_surface_profiles.csv")
+        outline = read_reference(
+            reference_file(DATA, "spheric_test5_janosi2004_d38mm_surface_profiles.csv")
+        )
         rms = []
         with h5py.File(path) as f:
             for t in snapshots:

@@ -1,7 +1,5 @@
 """Shared fixtures: every device test runs on the CPU, and on CUDA where a GPU is present."""
 
-from pathlib import Path
-
 import pytest
 import warp as wp
 
@@ -9,7 +7,6 @@ wp.config.log_level = wp.LOG_WARNING
 wp.init()
 
 DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
-VALIDATION = Path(__file__).resolve().parents[1].parent / "shared" / "validation"
 
 
 @pytest.fixture(params=DEVICES)

@@ -2,8 +2,19 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import h5py
 import numpy as np
+
+REFERENCE = Path(__file__).resolve().parent / "reference"
+"""The project's copy of ../shared/validation (experimental and analytic reference data; see its
+README.md), installed with the package so that every scenario finds its data."""
+
+
+def reference_file(*parts: str) -> Path:
+    """A reference data file, e.g. reference_file("dry_dam_break", "ritter_front_nondim.csv")."""
+    return REFERENCE.joinpath(*parts)
 
 
 def hydrostatic_errors(
