@@ -42,10 +42,6 @@ class Shape:
     def points(self, dx: float, layers: int) -> np.ndarray:
         raise NotImplementedError
 
-    def bounds(self, dx: float, layers: int) -> tuple:
-        pts = self.points(dx, layers)
-        return pts.min(axis=0) - 0.5 * dx, pts.max(axis=0) + 0.5 * dx
-
 
 @dataclass
 class Box(Shape):

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import Box
+from .kernels.smoothing import kernel_normalisation
 from .scene import Scene, SceneError, require
 
 FLUID = -1
@@ -143,7 +144,7 @@ def build_model(scene: Scene) -> Model:
     constants = {
         "smoothing_length": h,
         "support_radius": 2.0 * h,
-        "kernel_norm": _kernel_norm(scene.kernel, dim, h),
+        "kernel_norm": kernel_normalisation(scene.kernel, dim, h),
         "regulariser": 0.01 * h * h,
         "particle_mass": fluid.rest_density * dx**dim,
         "rest_density": fluid.rest_density,
@@ -237,12 +238,6 @@ def _probe_table(scene: Scene, lo: np.ndarray, hi: np.ndarray) -> dict:
         column += len(labels)
     table["column_count"] = column
     return table
-
-
-def _kernel_norm(kernel: str, dim: int, h: float) -> float:
-    from .kernels.smoothing import kernel_normalisation
-
-    return kernel_normalisation(kernel, dim, h)
 
 
 def _initial_density(scene: Scene, pts: np.ndarray, stiffness: float) -> np.ndarray:

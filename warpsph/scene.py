@@ -13,8 +13,8 @@ import math
 from dataclasses import dataclass, field
 
 from .geometry import SHAPES, Box, Shape
+from .kernels.smoothing import DEFAULT_SMOOTHING_RATIO, KERNELS
 
-KERNELS = ("wendland_c2", "cubic_spline")
 DENSITY_MODES = ("continuity", "shepard", "summation")
 PRECISIONS = ("float32", "float64")
 
@@ -278,7 +278,7 @@ class Scene:
     def smoothing_length(self) -> float:
         ratio = self.smoothing_ratio
         if ratio is None:
-            ratio = {"wendland_c2": 1.3, "cubic_spline": 1.2}[self.kernel]
+            ratio = DEFAULT_SMOOTHING_RATIO[self.kernel]
         return ratio * self.dx
 
     @property

@@ -249,21 +249,20 @@ class Solver:
         """Step until the simulated time equals ``target`` exactly (or the run halts)."""
         with wp.ScopedDevice(self.device):
             wp.launch(self.kernels.set_target, 1, inputs=[self.clock, self.counters, float(target)])
-            while True:
-                clock = self.clock.numpy()
+            while True:  # one host read of clock and counters per batch of replays
+                clock, counters = self.clock.numpy(), self.counters.numpy()
+                self._drain_series(counters)
                 t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
-                if t >= target or self.counters.numpy()[HALTED]:
+                if t >= target or counters[HALTED]:
                     break
                 # a few replays past the target cost little (an idle step only re-sorts sorted
                 # keys) and save a second host round trip when dt shrinks on the way
                 estimate = 1 if dt <= 0.0 else math.ceil(1.05 * (target - t) / max(dt, stable)) + 1
                 self._replay(int(min(estimate, SERIES_CAPACITY - 1)))
-                self._drain_series()
 
-    def _drain_series(self) -> None:
+    def _drain_series(self, counters: np.ndarray) -> None:
         """Copy the on-device force and probe rows to the host and rewind the buffers."""
         m, w = self.model, self.scratch
-        counters = self.counters.numpy()
         force_rows, sample_rows = int(counters[SERIES_ROWS]), int(counters[SAMPLE_ROWS])
         if m.force_bodies and force_rows:
             width = self.force_width()
