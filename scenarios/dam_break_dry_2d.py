@@ -30,7 +30,15 @@ def build(
         eos=Murnaghan(gamma=7.0, max_speed=2.0 * (2.0 * G * a) ** 0.5),
         artificial_viscosity=ArtificialViscosity(q1=q1, q2=q2),
     )
-    scene = Scene(dim=2, dx=dx, end_time=end_time, output_interval=end_time / 50, gravity=(0.0, -G))
+    snapshots = tuple(T / np.sqrt(2 * G / a) for T in (1.0, 2.0, 3.0, 4.0))
+    scene = Scene(
+        dim=2,
+        dx=dx,
+        end_time=end_time,
+        output_interval=end_time / 50,
+        gravity=(0.0, -G),
+        snapshot_times=tuple(float(t) for t in snapshots if t <= end_time),
+    )
     scene.add_fluid(water, Box((0.0, 0.0), (a, 2.0 * a)))
     scene.add_walls(Tank((0.0, 0.0), (6.0 * a, 3.0 * a)), name="tank")
     return scene
@@ -63,8 +71,24 @@ def read_data(name):
     return read_reference(reference_file(DATA, name))
 
 
-def report(path) -> dict:
-    """Errors of Z(T) and H(tau) against Martin & Moyce (Table 2, Table 6) and the Ritter bound."""
+STUDY = {
+    "dx": (COLUMN_WIDTH / 20, COLUMN_WIDTH / 30, COLUMN_WIDTH / 40, COLUMN_WIDTH / 60),
+    "errors": ("front_max_rel_error", "front_aligned_max_rel_error", "height_max_rel_error"),
+}
+"""Default ladder (a/20 .. a/60) and error metrics of ``warpsph study dam_break_dry_2d``."""
+
+MAX_LAG_T = 0.5
+"""Largest delay of the experiment's clock tried when aligning the fronts, in T units."""
+
+
+def report(path, figures: bool = True) -> dict:
+    """Errors of Z(T) against Martin & Moyce Table 2 (1 <= T <= 2.5) and of H(tau) against
+    Table 6, the Ritter bound, and the front after the delay of the experiment's clock that best
+    aligns it (0 <= lag <= 0.5 in T; the gate of a real column takes time to clear), reported
+    apart from the raw error. ``figures``: also write Z(T) and H(tau) plots against all the data
+    and pressure snapshots at T = 1, 2, 3, 4 beside the run file."""
+    from warpsph.analysis import fit_time_lag
+
     rows, scene = front_and_height(path)
     a = scene.fluids[0].shape.hi[0] - scene.fluids[0].shape.lo[0]
     t, front, eta = rows.T
@@ -75,18 +99,71 @@ def report(path) -> dict:
     window = (table2["T"] >= 1.0) & (table2["T"] <= min(2.5, big_t.max()))
     z_sim = np.interp(table2["T"][window], big_t, z)
     z_err = z_sim / table2["Z"][window] - 1.0
+    lag, aligned = fit_time_lag(big_t, z, table2["T"][window], table2["Z"][window], MAX_LAG_T)
     hwin = table6["tau"] <= tau.max()
     h_sim = np.interp(table6["tau"][hwin], tau, h)
     h_err = h_sim / table6["H"][hwin] - 1.0
-    return {
+    out = {
         "front_T": table2["T"][window].tolist(),
         "front_Z": z_sim.tolist(),
         "front_max_rel_error": float(np.abs(z_err).max()),
         "front_mean_rel_error": float(np.abs(z_err).mean()),
+        "front_lag_T": lag,
+        "front_lag_s": lag / np.sqrt(2 * G / a),
+        "front_aligned_max_rel_error": float(np.abs(aligned).max()),
+        "front_aligned_mean_rel_error": float(np.abs(aligned).mean()),
         "height_max_rel_error": float(np.abs(h_err).max()),
         "height_mean_rel_error": float(np.abs(h_err).mean()),
         "below_ritter": bool(np.all(z <= (1.0 + 2.0 * big_t) * (1.0 + 1e-6))),
     }
+    if figures:
+        _figures(path, scene, a, (big_t, z), (tau, h), lag)
+    return out
+
+
+def _figures(path, scene, a, front, height, lag):
+    from pathlib import Path
+
+    from warpsph.post import plot_lines, render
+
+    path = Path(path)
+    series = [
+        ("warpsph", *front, "-"),
+        (f"warpsph, delayed by ΔT = {lag:.2f}", front[0] + lag, front[1], ":"),
+    ]
+    for name, label in (
+        ("martin_moyce1952_table2_front_n2.csv", "Martin & Moyce, Table 2"),
+        ("martin_moyce1952_front_fig3_a2.25in_pysph.csv", "Martin & Moyce, Fig. 3, a = 2.25 in"),
+        ("martin_moyce1952_front_fig3_a1.125in_pysph.csv", "Martin & Moyce, Fig. 3, a = 1.125 in"),
+        ("koshizuka_oka1996_front_experiment_pysph.csv", "Koshizuka & Oka, experiment"),
+        ("koshizuka_oka1996_front_MPS_pysph.csv", "Koshizuka & Oka, MPS"),
+    ):
+        data = read_data(name)
+        keep = data["T"] <= front[0].max() + 0.5
+        series.append((label, data["T"][keep], data["Z"][keep], "o" if "MPS" not in name else "x"))
+    series.append(("Ritter (bound)", front[0], 1.0 + 2.0 * front[0], "--"))
+    plot_lines(
+        path.with_name(f"{path.stem}_front.png"), "front", series, "T = t √(2g/a)", "Z = x/a"
+    )
+    table6 = read_data("martin_moyce1952_table6_column_height_n2.csv")
+    keep = table6["tau"] <= height[0].max() + 0.5
+    plot_lines(
+        path.with_name(f"{path.stem}_height.png"),
+        "residual column height",
+        [
+            ("warpsph", *height, "-"),
+            ("Martin & Moyce, Table 6", table6["tau"][keep], table6["H"][keep], "o"),
+        ],
+        "τ = t √(g/a)",
+        "H = η/(2a)",
+    )
+    render(
+        path,
+        "pressure",
+        list(scene.snapshot_times),
+        path.parent,
+        window=(-0.005, 6 * a + 0.005, -0.005, 2 * a + 0.01),
+    )
 
 
 if __name__ == "__main__":

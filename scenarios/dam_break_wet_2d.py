@@ -8,6 +8,7 @@ plate is ceil(2h/dx) particles thick and starts at x = 0.38 m; the bed starts be
 fall on the experiment's snapshot times as well as every 0.01 s.
 """
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -52,7 +53,8 @@ def build(
     layers = scene.wall_layers
     gate_end = RESERVOIR_LENGTH + layers * dx
     scene.add_fluid(water, Box((0.0, 0.0), (RESERVOIR_LENGTH, RESERVOIR_DEPTH)))
-    scene.add_fluid(water, Box((gate_end, 0.0), (FLUME_LENGTH, bed_depth)))
+    flume_end = math.floor(FLUME_LENGTH / dx + 1e-6) * dx  # the tank's inside on its lattice
+    scene.add_fluid(water, Box((gate_end, 0.0), (flume_end, bed_depth)))
     scene.add_walls(Tank((0.0, 0.0), (FLUME_LENGTH, TANK_HEIGHT)), name="flume")
     rise = 0.0
     if gate == "lifted":
@@ -105,13 +107,32 @@ def fronts(path):
     return scene, np.array(times), np.array(positions)
 
 
-def report(path) -> dict:
+STUDY = {
+    "dx": (0.01, 0.0075, 0.005, 0.0035, 0.0025),
+    "errors": ("front_max_abs_error_m", "surface_rms_max_m", "bore_speed_abs_rel_error"),
+}
+"""Default ladder and error metrics of ``warpsph study dam_break_wet_2d`` (front and surface
+errors exist for bed_depth=0.038, the case with digitised outlines)."""
+
+MAX_LAG = 0.1
+"""Largest clock delay [s] of the experiment tried when aligning the fronts (see report)."""
+
+
+def report(path, figures: bool = True) -> dict:
     """Front per snapshot (vs the derived d = 38 mm data and vs Stoker), bore speed vs Stoker,
-    RMS surface-height error over 0.38 <= x <= 1.04 m against the d = 38 mm outlines; writes the
-    snapshot PNGs (outlines drawn over them) and a front-position plot beside the run file."""
+    RMS surface-height error over 0.38 <= x <= 1.04 m against the d = 38 mm outlines. Also the
+    experiment's clock delay that best aligns the fronts (0 <= lag <= 0.1 s) and the errors
+    after that shift, reported apart from the raw errors. ``figures``: also write the snapshot
+    PNGs (outlines drawn over them) and the front-position plot beside the run file."""
     import h5py
 
-    from warpsph.analysis import read_reference, reference_file, surface_profile, upper_envelope
+    from warpsph.analysis import (
+        fit_time_lag,
+        read_reference,
+        reference_file,
+        surface_profile,
+        upper_envelope,
+    )
     from warpsph.post import plot_lines, render
 
     scene, times, positions = fronts(path)
@@ -126,6 +147,7 @@ def report(path) -> dict:
         if bore:
             out["bore_speed_stoker"] = bore["speed"]
             out["bore_speed_rel_error"] = out["bore_speed"] / bore["speed"] - 1.0
+            out["bore_speed_abs_rel_error"] = abs(out["bore_speed_rel_error"])
     overlays = {}
     reference = []
     if np.isclose(bed, 0.038):
@@ -135,6 +157,13 @@ def report(path) -> dict:
         measured = np.interp(snapshots, derived["t_s"], derived["front_from_gate_m"])
         out["front_error_m"] = (at - measured).tolist()
         out["front_max_abs_error_m"] = float(np.abs(at - measured).max())
+        out["front_mean_abs_error_m"] = float(np.abs(at - measured).mean())
+        out["front_max_rel_error"] = float(np.abs(at / measured - 1.0).max())
+        ok = np.isfinite(positions)
+        lag, aligned = fit_time_lag(times[ok], positions[ok], snapshots, measured, MAX_LAG)
+        out["front_lag_s"] = lag
+        out["front_aligned_max_abs_error_m"] = float(np.abs(aligned * measured).max())
+        out["front_aligned_max_rel_error"] = float(np.abs(aligned).max())
         outline = read_reference(
             reference_file(DATA, "spheric_test5_janosi2004_d38mm_surface_profiles.csv")
         )
@@ -159,21 +188,22 @@ def report(path) -> dict:
         )
     if bore:
         reference.append(("Stoker bore", bore["t"], bore["x"], "--"))
-    render(
-        path,
-        "pressure",
-        snapshots,
-        Path(path).parent,
-        window=(-0.03, 1.6, -0.03, 0.2),
-        overlays=overlays,
-    )
-    plot_lines(
-        Path(path).with_name(f"{Path(path).stem}_front.png"),
-        "front position",
-        [("warpsph", times, positions, "-"), *reference],
-        "t [s]",
-        "front from the gate [m]",
-    )
+    if figures:
+        render(
+            path,
+            "pressure",
+            snapshots,
+            Path(path).parent,
+            window=(-0.03, 1.6, -0.03, 0.2),
+            overlays=overlays,
+        )
+        plot_lines(
+            Path(path).with_name(f"{Path(path).stem}_front.png"),
+            "front position",
+            [("warpsph", times, positions, "-"), *reference],
+            "t [s]",
+            "front from the gate [m]",
+        )
     return out
 
 

@@ -1,8 +1,8 @@
 """Dry dam break (Martin & Moyce 1952) at a coarse resolution (a / 20): the front lies between the
-experiment and Ritter's frictionless bound, the residual column follows Table 6 within 10 %.
-
-The 10 % band on Z(T) that issue 4 asks for is not met yet (the front runs 10-20 % ahead of
-the experiment, docs/validation.md); this test pins what holds.
+experiment and Ritter's frictionless bound, and within 10 % of Table 2 for 1 <= T <= 2.5 once the
+experiment's clock is delayed by the fitted gate-release lag (at most 0.35 in T, 19 ms); the raw
+front runs 13-20 % ahead at every resolution (docs/validation.md), so the raw bound here is 20 %.
+The residual column follows Table 6 within 10 %.
 """
 
 import json
@@ -25,4 +25,9 @@ def test_dry_dam_break_front_and_column(tmp_path, capsys):
     front = np.array(metrics["front_Z"])
     assert np.all(front >= experiment)  # frictionless SPH, no gate: ahead of the experiment
     assert np.all(front <= 1.0 + 2.0 * np.array(metrics["front_T"]))  # behind Ritter
+    assert metrics["front_max_rel_error"] < 0.20
+    assert 0.0 < metrics["front_lag_T"] < 0.35
+    assert metrics["front_aligned_max_rel_error"] < 0.10
     assert metrics["height_max_rel_error"] < 0.10
+    for name in ("front", "height", "pressure_t0.108s"):
+        assert (tmp_path / f"dam_break_dry_2d_{name}.png").stat().st_size > 10_000

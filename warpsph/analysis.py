@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import h5py
@@ -101,3 +102,21 @@ def upper_envelope(x: np.ndarray, y: np.ndarray, centres: np.ndarray, width: flo
         if inside.any():
             out[k] = y[inside].max()
     return out
+
+
+def fit_time_lag(t_sim, x_sim, t_ref, x_ref, max_lag: float, steps: int = 401):
+    """The delay of the reference's clock that best aligns it with a computed series.
+
+    Finds lag in [0, max_lag] minimising the RMS relative misfit of x_sim(t_ref - lag) against
+    x_ref (a grid search of ``steps`` values): the shift used when an experiment's time origin
+    is not the instant motion starts (a gate that takes time to clear). Returns (lag, aligned
+    relative errors x_sim(t_ref - lag) / x_ref - 1).
+    """
+    t_sim, x_sim = np.asarray(t_sim, float), np.asarray(x_sim, float)
+    t_ref, x_ref = np.asarray(t_ref, float), np.asarray(x_ref, float)
+    best = (math.inf, 0.0)
+    for lag in np.linspace(0.0, max_lag, steps):
+        misfit = np.interp(t_ref - lag, t_sim, x_sim) / x_ref - 1.0
+        best = min(best, (float(np.sqrt(np.mean(misfit**2))), float(lag)))
+    lag = best[1]
+    return lag, np.interp(t_ref - lag, t_sim, x_sim) / x_ref - 1.0

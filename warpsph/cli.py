@@ -1,4 +1,4 @@
-"""Command line: ``warpsph run | list | export | render | plot``.
+"""Command line: ``warpsph run | list | export | render | plot | study``.
 
 Exit codes: 0 success, 1 run failure (the run went unstable), 2 usage error (bad option).
 """
@@ -172,6 +172,34 @@ def _parser() -> argparse.ArgumentParser:
         "names", nargs="*", metavar="NAME", help="probe or structure names (default: all series)"
     )
     plot.add_argument("--out", help="folder (default: the run file's folder)")
+
+    study = sub.add_parser(
+        "study",
+        help="error against run time over a ladder of resolutions and variants",
+        epilog=EPILOG,
+        description="Run a scenario with reference data at several dx (default: its own "
+        "ladder) and variants (--vary, their product), then write OUT/NAME_study.csv, .json and "
+        ".png (error vs wall time, log-log, one line per variant) and print the table with the "
+        "observed convergence order per variant. Wall time excludes compilation (listed apart).",
+    )
+    study.add_argument("scenario", help="scenario name, e.g. dam_break_wet_2d")
+    study.add_argument("--dx", type=float, nargs="+", metavar="DX", help="particle spacings [m]")
+    study.add_argument(
+        "--levels", type=int, help="use the first N levels of the scenario's default ladder"
+    )
+    study.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2",
+        help="a variant axis (repeatable), e.g. --vary kernel=wendland_c2,cubic_spline "
+        "--vary density=continuity,shepard --vary precision=float32,float64 "
+        "--vary device=cpu,cuda:0",
+    )
+    study.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="as for run")
+    study.add_argument("--t-end", type=float, help="end time [s]")
+    study.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    study.add_argument("--out", default="results/study", help="folder (default results/study)")
     return parser
 
 
@@ -199,6 +227,20 @@ def main(argv=None) -> int:
 
             for path in plot(args.file, args.names, args.out):
                 print(f"wrote {path}")
+            return 0
+        if args.command == "study":
+            from .study import run_study
+
+            run_study(
+                args.scenario,
+                args.dx,
+                args.levels,
+                args.vary,
+                args.set,
+                args.t_end,
+                args.device,
+                args.out,
+            )
             return 0
         return _run(args)
     except (SceneError, ValueError, FileNotFoundError) as error:
