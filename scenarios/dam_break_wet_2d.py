@@ -148,6 +148,8 @@ def report(path, figures: bool = True) -> dict:
             out["bore_speed_stoker"] = bore["speed"]
             out["bore_speed_rel_error"] = out["bore_speed"] / bore["speed"] - 1.0
             out["bore_speed_abs_rel_error"] = abs(out["bore_speed_rel_error"])
+            ideal = np.interp(snapshots, bore["t"], bore["x"])
+            out["front_minus_stoker_m"] = (at - ideal).tolist()
     overlays = {}
     reference = []
     if np.isclose(bed, 0.038):

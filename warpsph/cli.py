@@ -329,8 +329,9 @@ def _report(name: str | None, out: Path) -> None:
     target = out.with_name(f"{out.stem}_metrics.json")
     target.write_text(json.dumps(metrics, indent=2) + "\n")
     for key, value in metrics.items():
-        if not isinstance(value, list):
-            print(f"{key:28s} {value:.4g}" if isinstance(value, float) else f"{key:28s} {value}")
+        if isinstance(value, list):
+            value = " ".join(f"{v:.4g}" for v in value)
+        print(f"{key:30s} {value:.4g}" if isinstance(value, float) else f"{key:30s} {value}")
     print(f"wrote {target}")
 
 
