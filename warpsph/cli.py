@@ -105,6 +105,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument(
+        "--no-report",
+        action="store_true",
+        help="skip the scenario's comparison with its reference data (metrics and pictures)",
+    )
+    run.add_argument(
         "--no-graph",
         action="store_true",
         help="launch kernels one by one instead of replaying captured graphs",
@@ -312,7 +317,8 @@ def _run(args) -> int:
             write_xdmf(out)
     print(result.summary_line())
     print(f"wrote {result.path}")
-    _report(name, out)
+    if not args.no_report:
+        _report(name, out)
     return 0
 
 

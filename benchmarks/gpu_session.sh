@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# One batch of GPU work on a lent machine whose image lacks warp-lang (it has numpy, h5py,
+# matplotlib, pytest; see docs/performance.md, "GPU recipe"). Expects /tmp/w/part00 from the
+# previous call and .gpu/p2/part01 in the working tree; writes everything under $OUT.
+# Steps (arguments, in order): tests, core, column:DX (runs to 2 s, keeps the frame at 0.35 s).
+set -u
+mkdir -p /tmp/site /tmp/pkg "$OUT"
+if [ ! -d /tmp/site/warp ]; then
+  cat /tmp/w/part00 .gpu/p2/part01 | xz -d | tar x -C /tmp/site
+fi
+rm -rf /tmp/pkg/warpsph && cp -r warpsph /tmp/pkg/warpsph
+cp -r kernels /tmp/pkg/warpsph/kernels && cp -r scenarios /tmp/pkg/warpsph/scenarios
+export PYTHONPATH=/tmp/pkg:/tmp/site WARP_CACHE_PATH=/tmp/warpcache PYTHONUNBUFFERED=1
+REPO=$(pwd)
+cd /tmp  # so that `python3 -m` finds the copied package, not the source tree's warpsph/
+nvidia-smi -L | tee "$OUT/device.txt"
+python3 -c "import warp as wp; wp.init(); print(wp.get_device('cuda:0').name)" | tee -a "$OUT/device.txt"
+for step in "$@"; do
+  echo "=== $step $(date +%T)"
+  case "$step" in
+    tests)
+      python3 -m pytest -q -p no:cacheprovider -k cuda --rootdir "$REPO" \
+        "$REPO"/tests/test_{kernels,density,hydrostatic,determinism,grid}.py 2>&1 | tail -15 ;;
+    core)
+      python3 "$REPO"/benchmarks/core_figures.py --device cuda:0 --case wet_bed --case wet_bed_fine \
+        --case tank_3d --case tank_3d_fine | tee "$OUT/core_cuda.jsonl" ;;
+    column:*)
+      dx=${step#column:}
+      python3 -m warpsph.cli run column_impact_3d --device cuda:0 --dx "$dx" --quiet \
+        --no-report --set output_interval=0.05 --out "/tmp/col$dx" | tee "$OUT/column_$dx.txt"
+      python3 "$REPO"/benchmarks/trim_run.py "/tmp/col$dx/column_impact_3d.h5" \
+        "$OUT/column_impact_3d_dx$dx.h5" --times 0.35 ;;
+  esac
+done
