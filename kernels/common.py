@@ -100,13 +100,16 @@ def toolkit(features):
 
     @wp.func
     def pressure(rho: real, p: Params) -> real:
-        """Murnaghan (Tait) EOS: p = k0 [(rho/rho0)^gamma - 1]."""
-        return p.eos_stiffness * (density_power(rho / p.rest_density, p) - real(1.0))
+        """Murnaghan (Tait) EOS: p = k0 [(rho/rho0)^gamma - 1] + p_b."""
+        return (
+            p.eos_stiffness * (density_power(rho / p.rest_density, p) - real(1.0))
+            + p.eos_background
+        )
 
     @wp.func
     def density_of_pressure(pres: real, p: Params) -> real:
-        """Inverse EOS: rho = rho0 (p/k0 + 1)^(1/gamma) (argument floored at 1e-3)."""
-        base = wp.max(pres / p.eos_stiffness + real(1.0), real(1.0e-3))
+        """Inverse EOS: rho = rho0 ((p - p_b)/k0 + 1)^(1/gamma) (argument floored at 1e-3)."""
+        base = wp.max((pres - p.eos_background) / p.eos_stiffness + real(1.0), real(1.0e-3))
         return p.rest_density * wp.pow(base, real(1.0) / p.eos_gamma)
 
     @wp.func

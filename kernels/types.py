@@ -76,6 +76,7 @@ def params_struct(dim: int, precision: str):
             "rest_density": real,  # rho0 [kg/m^3]
             "eos_stiffness": real,  # k0 = rho0 c0^2 / gamma [Pa]
             "eos_gamma": real,  # gamma [-]
+            "eos_background": real,  # background pressure p_b [Pa] (0 with a free surface)
             "sound_speed": real,  # c0 [m/s]
             "av_quadratic": real,  # Q1 [-]
             "av_linear": real,  # Q2 [-]

@@ -2,13 +2,14 @@
 
 For each wall particle w with fluid neighbours f:
   p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f x_wf W_wf] / sum_f W_wf,   x_wf = x_w - x_f
-  rho_w = rho0 (max(p_w, 0) / k0 + 1)^(1/gamma)              (inverse Murnaghan EOS)
+  rho_w = rho0 ((max(p_w, p_b) - p_b) / k0 + 1)^(1/gamma)        (inverse Murnaghan EOS)
   v~_w = 2 v_w - sum_f v_f W_wf / sum_f W_wf                   (no-slip, viscous term only)
-The wall pressure is floored at 0: next to a lone splash particle the extrapolation turns
-negative and the wall would pull the particle onto itself (seen at the lifted gate of the wet-bed
-dam break: a particle dragged up the gate at 4 m/s). A wall particle with no fluid neighbour keeps
-p = 0, rho = rho0, v~ = v_w. Prescribed motions are
-piecewise-constant translations, so the wall acceleration a_w is zero between motion changes.
+The wall pressure is floored at the background pressure p_b (0 with a free surface): next to a
+lone splash particle the extrapolation turns negative and the wall would pull the particle onto
+itself (seen at the lifted gate of the wet-bed dam break: a particle dragged up the gate at
+4 m/s). A wall particle with no fluid neighbour keeps p = p_b, rho = rho0, v~ = v_w.
+Prescribed motions are piecewise-constant translations, so the wall acceleration a_w is zero
+between motion changes.
 """
 
 import warp as wp
@@ -60,7 +61,7 @@ def make_wall_kernel(features):
             wall_pressure = pressure_sum / weight
             if wp.static(gravity):
                 wall_pressure += wp.dot(p.gravity, moment) / weight
-            s.rho[i] = tk.density_of_pressure(wp.max(wall_pressure, real(0.0)), p)
+            s.rho[i] = tk.density_of_pressure(wp.max(wall_pressure, p.eos_background), p)
             if wp.static(viscous):
                 w.v_wall[i] = real(2.0) * s.v[i] - velocity_sum / weight
         else:

@@ -54,6 +54,68 @@ def build(
     return scene
 
 
+STUDY = {
+    "dx": (0.05, 0.025, 0.0125),
+    "errors": ("pressure_max_rel_error", "wall_pressure_rel_error", "kinetic_energy_ratio"),
+}
+"""Default ladder and error metrics of ``warpsph study hydrostatic_tank`` (2D; 3D: --set dim=3)."""
+
+
+def report(path, figures: bool = True) -> dict:
+    """Pressure against rho0 g (H - z), time-averaged over the second half of the run (worst of
+    eight bins over the lower 80 % of the depth, and the bottom wall's first layer), and the
+    residual kinetic energy at the end over the potential energy M g H / 2 of the column.
+    ``figures``: also a plot of the time-averaged profile against the exact one."""
+    import h5py
+    import numpy as np
+
+    from warpsph.analysis import hydrostatic_errors
+    from warpsph.scene import Scene as SceneType
+
+    with h5py.File(path) as f:
+        scene = SceneType.from_json(f.attrs["scene"])
+        frames = [f["frames"][k] for k in sorted(f["frames"])]
+        first = frames[0]
+        z0 = first["x"][:][first["body"][:] == -1, -1]
+        surface = float(z0.max() + 0.5 * scene.dx)
+        last = frames[-1]
+        fluid = last["body"][:] == -1
+        v = last["v"][:][fluid].astype(np.float64)
+        lost = int(np.count_nonzero(last["body"][:] == -2))
+        end_time = float(last.attrs["time"])
+    g = float(np.linalg.norm(scene.gravity))
+    rho0 = scene.fluid.rest_density
+    fluid_err, wall_err, centres = hydrostatic_errors(path, surface, 0.5 * end_time, rho0, g)
+    kinetic = 0.5 * float(np.sum(v * v))  # per unit particle mass
+    potential = 0.5 * g * surface * len(v)
+    out = {
+        "surface_m": surface,
+        "pressure_rel_error": [float(e) for e in fluid_err],
+        "pressure_max_rel_error": float(np.abs(fluid_err).max()),
+        "wall_pressure_rel_error": abs(float(wall_err)),
+        "kinetic_energy_ratio": kinetic / potential,
+        "lost": lost,
+    }
+    if figures:
+        from pathlib import Path
+
+        from warpsph.post import plot_lines
+
+        path = Path(path)
+        exact = rho0 * g * (surface - centres)
+        plot_lines(
+            path.with_name(f"{path.stem}_pressure.png"),
+            f"hydrostatic pressure (mean over t >= {0.5 * end_time:g} s)",
+            [
+                ("warpsph (bin means)", exact * (1.0 + fluid_err), centres, "o"),
+                ("rho0 g (H - z)", exact, centres, "-"),
+            ],
+            "p [Pa]",
+            "z [m]",
+        )
+    return out
+
+
 if __name__ == "__main__":
     from warpsph.cli import main
 

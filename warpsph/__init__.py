@@ -6,7 +6,7 @@ import warp as _wp  # noqa: E402
 
 _wp.config.log_level = _wp.LOG_WARNING
 
-from .geometry import Box, Plate, SolidBox, Tank  # noqa: E402
+from .geometry import Box, Plate, SolidBox, Sphere, Tank  # noqa: E402
 from .scene import (  # noqa: E402
     ArtificialViscosity,
     Fluid,
@@ -14,6 +14,8 @@ from .scene import (  # noqa: E402
     PressureProbe,
     Scene,
     SceneError,
+    StagnationFlow,
+    TaylorGreen,
     Translate,
     VelocityProbe,
     WaveGauge,
@@ -29,7 +31,10 @@ __all__ = [
     "Scene",
     "SceneError",
     "SolidBox",
+    "Sphere",
+    "StagnationFlow",
     "Tank",
+    "TaylorGreen",
     "Translate",
     "VelocityProbe",
     "WaveGauge",

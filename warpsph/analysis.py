@@ -120,3 +120,50 @@ def fit_time_lag(t_sim, x_sim, t_ref, x_ref, max_lag: float, steps: int = 401):
         best = min(best, (float(np.sqrt(np.mean(misfit**2))), float(lag)))
     lag = best[1]
     return lag, np.interp(t_ref - lag, t_sim, x_sim) / x_ref - 1.0
+
+
+def poiseuille_startup(y, t: float, force: float, nu: float, width: float, terms: int = 200):
+    """Start-up plane Poiseuille flow between walls y = 0 and y = L driven by a body force F
+    (Morris, Fox & Zhu 1997, eq. 22): u = F/(2 nu) y (L - y)
+    - sum_n 4 F L^2 / (nu pi^3 (2n+1)^3) sin((2n+1) pi y / L) exp(-(2n+1)^2 pi^2 nu t / L^2)."""
+    y = np.asarray(y, dtype=np.float64)
+    u = force / (2.0 * nu) * y * (width - y)
+    for n in range(terms):
+        m = 2 * n + 1
+        u -= (
+            4.0
+            * force
+            * width**2
+            / (nu * math.pi**3 * m**3)
+            * np.sin(m * math.pi * y / width)
+            * math.exp(-(m**2) * math.pi**2 * nu * t / width**2)
+        )
+    return u
+
+
+def couette_startup(y, t: float, plate_speed: float, nu: float, width: float, terms: int = 2000):
+    """Start-up Couette flow, lower wall y = 0 fixed, upper wall y = L moving at v0 from t = 0
+    (Morris, Fox & Zhu 1997, eq. 21): u = v0 y / L
+    + sum_n 2 v0 / (n pi) (-1)^n sin(n pi y / L) exp(-nu n^2 pi^2 t / L^2)."""
+    y = np.asarray(y, dtype=np.float64)
+    u = plate_speed * y / width
+    for n in range(1, terms + 1):
+        u += (
+            2.0
+            * plate_speed
+            / (n * math.pi)
+            * (-1) ** n
+            * np.sin(n * math.pi * y / width)
+            * math.exp(-nu * n**2 * math.pi**2 * t / width**2)
+        )
+    return u
+
+
+def channel_profile(x: np.ndarray, v: np.ndarray, body: np.ndarray, dx: float):
+    """Mean streamwise velocity of the fluid per lattice row (bin of height dx): (y [m], u)."""
+    fluid = body == -1
+    y, u = x[fluid, 1], v[fluid, 0]
+    rows = np.floor(y / dx).astype(int)
+    keys = np.unique(rows)
+    centres = np.array([y[rows == k].mean() for k in keys])
+    return centres, np.array([u[rows == k].mean() for k in keys])

@@ -20,7 +20,7 @@ EPILOG = "Exit codes: 0 success, 1 run failure (unstable run), 2 usage error."
 def scenario_names() -> list:
     from . import scenarios
 
-    return sorted(m.name for m in pkgutil.iter_modules(scenarios.__path__))
+    return sorted(m.name for m in pkgutil.iter_modules(scenarios.__path__) if m.name[0] != "_")
 
 
 def load_scenario(name: str):

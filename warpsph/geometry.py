@@ -124,4 +124,33 @@ class SolidBox(Shape):
         return pts[depth < layers * dx]
 
 
-SHAPES = (Box, Tank, Plate, SolidBox)
+@dataclass
+class Sphere(Shape):
+    """A disc (2D) or ball (3D) of ``radius`` [m] about ``centre``, filled with lattice points
+    (a fluid block, e.g. Monaghan's elliptical drop)."""
+
+    centre: tuple
+    radius: float
+
+    @property
+    def lo(self):
+        return tuple(c - self.radius for c in self.centre)
+
+    @property
+    def hi(self):
+        return tuple(c + self.radius for c in self.centre)
+
+    def validate(self, option: str, dim: int) -> None:
+        if len(self.centre) != dim:
+            _scene_error(f"{option}.centre", self.centre, f"{dim} numbers (m)")
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            _scene_error(f"{option}.radius", self.radius, "a number > 0 m")
+
+    def points(self, dx: float, layers: int) -> np.ndarray:
+        centre = np.asarray(self.centre, dtype=np.float64)
+        counts = np.ceil(self.radius / dx)
+        pts = lattice(centre - counts * dx, centre + counts * dx, dx)
+        return pts[np.linalg.norm(pts - centre, axis=1) < self.radius]
+
+
+SHAPES = (Box, Tank, Plate, SolidBox, Sphere)

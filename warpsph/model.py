@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Box
+from .geometry import Box, Sphere
 from .kernels.smoothing import kernel_normalisation
-from .scene import Scene, SceneError, require
+from .scene import FLOWS, Scene, SceneError, require
 
 FLUID = -1
 
@@ -76,7 +76,10 @@ def build_model(scene: Scene) -> Model:
     fluid_parts, density_parts, velocity_parts = [], [], []
     for k, block in enumerate(scene.fluids):
         require(
-            isinstance(block.shape, Box), f"fluids[{k}].shape", type(block.shape).__name__, "Box"
+            isinstance(block.shape, (Box, Sphere)),
+            f"fluids[{k}].shape",
+            type(block.shape).__name__,
+            "Box or Sphere",
         )
         pts = block.shape.points(dx, layers)
         require(
@@ -86,8 +89,13 @@ def build_model(scene: Scene) -> Model:
             f"a box at least dx={dx} m wide on every axis",
         )
         fluid_parts.append(pts)
-        density_parts.append(_initial_density(scene, pts, stiffness))
-        velocity_parts.append(np.broadcast_to(block.velocity or (0.0,) * dim, pts.shape))
+        if isinstance(block.velocity, FLOWS):
+            velocity, pressure = block.velocity.fields(pts, fluid.rest_density)
+            velocity_parts.append(velocity)
+            density_parts.append(_density_of_pressure(fluid, pressure, stiffness))
+        else:
+            velocity_parts.append(np.broadcast_to(block.velocity or (0.0,) * dim, pts.shape))
+            density_parts.append(_initial_density(scene, pts, stiffness))
     wall_parts, wall_ids = [], []
     for k, body in enumerate(scene.bodies):
         pts = body.shape.points(dx, layers)
@@ -150,6 +158,7 @@ def build_model(scene: Scene) -> Model:
         "rest_density": fluid.rest_density,
         "eos_stiffness": stiffness,
         "eos_gamma": gamma,
+        "eos_background": fluid.eos.background_pressure,
         "sound_speed": c0,
         "av_quadratic": fluid.artificial_viscosity.q1,
         "av_linear": fluid.artificial_viscosity.q2,
@@ -259,6 +268,12 @@ def _initial_density(scene: Scene, pts: np.ndarray, stiffness: float) -> np.ndar
         return rho0 * np.exp(rho0 * g_norm * depth / stiffness)
     base = 1.0 + (gamma - 1.0) * rho0 * g_norm * depth / (gamma * stiffness)
     return rho0 * base ** (1.0 / (gamma - 1.0))
+
+
+def _density_of_pressure(fluid, pressure: np.ndarray, stiffness: float) -> np.ndarray:
+    """Inverse Murnaghan EOS of a gauge pressure field: rho = rho0 (p/k0 + 1)^(1/gamma)."""
+    base = np.maximum(pressure / stiffness + 1.0, 1.0e-3)
+    return fluid.rest_density * base ** (1.0 / fluid.eos.gamma)
 
 
 def _domain(scene: Scene, positions: np.ndarray, h: float):

@@ -12,6 +12,8 @@ import json
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .geometry import SHAPES, Box, Shape
 from .kernels.smoothing import DEFAULT_SMOOTHING_RATIO, KERNELS
 
@@ -35,15 +37,18 @@ def _finite(value) -> bool:
 
 @dataclass
 class Murnaghan:
-    """Murnaghan ("Tait") EOS p = k0[(rho/rho0)^gamma - 1], k0 = rho0 c0^2 / gamma.
+    """Murnaghan ("Tait") EOS p = k0[(rho/rho0)^gamma - 1] + p_b, k0 = rho0 c0^2 / gamma.
 
     Give ``sound_speed`` (c0 [m/s]) or ``max_speed`` (expected v_max [m/s]; c0 = 10 v_max, the
-    LS-DYNA paper's c0 >= 10 v_max criterion), not both.
+    LS-DYNA paper's c0 >= 10 v_max criterion), not both. ``background_pressure`` p_b [Pa]: a
+    constant added to every pressure, for flows without a free surface (it keeps the pressure
+    positive, which suppresses the tensile instability; Morris et al. 1997, Adami et al. 2013).
     """
 
     gamma: float = 7.0
     sound_speed: float | None = None
     max_speed: float | None = None
+    background_pressure: float = 0.0
 
     @property
     def c0(self) -> float:
@@ -62,6 +67,12 @@ class Murnaghan:
             f"{prefix}sound_speed/max_speed",
             (self.sound_speed, self.max_speed),
             "exactly one of the two",
+        )
+        require(
+            _finite(self.background_pressure) and self.background_pressure >= 0.0,
+            f"{prefix}background_pressure",
+            self.background_pressure,
+            "a number >= 0 Pa",
         )
         for name in ("sound_speed", "max_speed"):
             value = getattr(self, name)
@@ -187,12 +198,63 @@ PROBES = (PressureProbe, VelocityProbe, WaveGauge)
 
 
 @dataclass
+class TaylorGreen:
+    """2D Taylor-Green vortex of speed U [m/s] and period L [m] (Taylor & Green 1937):
+    u = -U cos(2 pi x/L) sin(2 pi y/L), v = U sin(2 pi x/L) cos(2 pi y/L),
+    p = -rho0 U^2/4 [cos(4 pi x/L) + cos(4 pi y/L)] (the exact solution at t = 0)."""
+
+    speed: float = 1.0
+    period: float = 1.0
+
+    def fields(self, pts: np.ndarray, rest_density: float):
+        k = 2.0 * np.pi / self.period
+        x, y = pts[:, 0], pts[:, 1]
+        u = -self.speed * np.cos(k * x) * np.sin(k * y)
+        v = self.speed * np.sin(k * x) * np.cos(k * y)
+        p = -0.25 * rest_density * self.speed**2 * (np.cos(2 * k * x) + np.cos(2 * k * y))
+        return np.column_stack([u, v]), p
+
+    def validate(self, option: str, dim: int) -> None:
+        require(dim == 2, f"{option}", "TaylorGreen", "a 2D scene")
+        for name in ("speed", "period"):
+            value = getattr(self, name)
+            require(_finite(value) and value > 0, f"{option}.{name}", value, "a number > 0")
+
+
+@dataclass
+class StagnationFlow:
+    """2D stagnation-point flow u = -A (x - cx), v = A (y - cy) in a drop of radius R [m],
+    with its pressure p = rho0 A^2 (R^2 - r^2) / 2 (zero on the surface): Monaghan's (1994)
+    elliptical drop at t = 0 (A [1/s] the strain rate)."""
+
+    rate: float
+    centre: tuple
+    radius: float
+
+    def fields(self, pts: np.ndarray, rest_density: float):
+        d = pts - np.asarray(self.centre, dtype=np.float64)
+        velocity = np.column_stack([-self.rate * d[:, 0], self.rate * d[:, 1]])
+        r2 = np.sum(d * d, axis=1)
+        return velocity, 0.5 * rest_density * self.rate**2 * (self.radius**2 - r2)
+
+    def validate(self, option: str, dim: int) -> None:
+        require(dim == 2, f"{option}", "StagnationFlow", "a 2D scene")
+        require(_finite(self.rate), f"{option}.rate", self.rate, "a finite number (1/s)")
+        require(len(self.centre) == 2, f"{option}.centre", self.centre, "2 numbers (m)")
+        require(_finite(self.radius) and self.radius > 0, f"{option}.radius", self.radius, "> 0")
+
+
+FLOWS = (TaylorGreen, StagnationFlow)
+
+
+@dataclass
 class FluidBlock:
-    """A block of fluid particles with a uniform initial velocity [m/s] (None: at rest)."""
+    """A block of fluid particles with an initial velocity: a uniform one [m/s] (None: at
+    rest) or a flow field (TaylorGreen, StagnationFlow) that also sets the initial pressure."""
 
     fluid: Fluid
     shape: Shape
-    velocity: tuple | None = None
+    velocity: tuple | TaylorGreen | StagnationFlow | None = None
 
 
 @dataclass
@@ -231,7 +293,8 @@ class Scene:
     probes: list = field(default_factory=list)
 
     # -- building ---------------------------------------------------------------------------
-    def add_fluid(self, fluid: Fluid, shape: Shape, velocity: tuple | None = None) -> Scene:
+    def add_fluid(self, fluid: Fluid, shape: Shape, velocity=None) -> Scene:
+        """Add a fluid block; ``velocity``: a uniform velocity [m/s], a flow field or None."""
         self.fluids.append(FluidBlock(fluid, shape, velocity))
         return self
 
@@ -354,7 +417,9 @@ class Scene:
                 "one material per scene (all fluid blocks share the first block's Fluid)",
             )
             block.shape.validate(f"fluids[{k}].shape", self.dim)
-            if block.velocity is not None:
+            if isinstance(block.velocity, FLOWS):
+                block.velocity.validate(f"fluids[{k}].velocity", self.dim)
+            elif block.velocity is not None:
                 require(
                     len(block.velocity) == self.dim and all(_finite(v) for v in block.velocity),
                     f"fluids[{k}].velocity",
@@ -439,6 +504,7 @@ class Scene:
         "gamma": ("eos",),
         "sound_speed": ("eos",),
         "max_speed": ("eos",),
+        "background_pressure": ("eos",),
         "q1": ("artificial_viscosity",),
         "q2": ("artificial_viscosity",),
     }
@@ -522,6 +588,7 @@ def _parse(key: str, text: str, current):
 _TYPES = {
     cls.__name__: cls
     for cls in (Scene, Fluid, Murnaghan, ArtificialViscosity, Translate, Body, FluidBlock)
+    + FLOWS
     + SHAPES
     + PROBES
 }
@@ -565,6 +632,8 @@ def _tuples(value):
 
 __all__ = [
     "ArtificialViscosity",
+    "StagnationFlow",
+    "TaylorGreen",
     "Body",
     "Box",
     "Fluid",

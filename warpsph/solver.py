@@ -354,5 +354,5 @@ class Solver:
         out = {name: getattr(s, name).numpy() for name in ("x", "v", "rho", "a", "body", "id")}
         c = self.model.constants
         ratio = out["rho"].astype(np.float64) / c["rest_density"]
-        out["p"] = c["eos_stiffness"] * (ratio ** c["eos_gamma"] - 1.0)
+        out["p"] = c["eos_stiffness"] * (ratio ** c["eos_gamma"] - 1.0) + c["eos_background"]
         return out
