@@ -21,6 +21,11 @@ from .types import (
     DT,
     DT_STABLE,
     FLUID,
+    HALT_DENSITY,
+    HALT_LOST,
+    HALT_NONFINITE,
+    HALT_TIMESTEP,
+    HALT_WALL_GAP,
     HALTED,
     HIT_TARGET,
     LOST,
@@ -31,7 +36,10 @@ from .types import (
     STAT_MAX_DENSITY_DEVIATION,
     STAT_MAX_SPEED,
     STAT_MIN_DT,
+    STAT_MIN_WALL_GAP,
     STAT_NONFINITE,
+    STAT_WORST_INDEX,
+    STAT_WORST_VALUE,
     STEP,
     TARGET,
     TIME,
@@ -50,6 +58,7 @@ def make_integration_kernels(features):
     moving = features.moving_walls
     forces = features.force_bodies
     probes = features.probes
+    walls = features.walls
     torque_columns = 1 if dim == 2 else 3
     moment = wp.types.vector(length=3, dtype=real)
     px, py, pz = (bool(features.periodic[k]) if k < dim else False for k in range(3))
@@ -116,6 +125,9 @@ def make_integration_kernels(features):
         max_deviation = real(0.0)
         nonfinite = int(0)
         lost = int(0)
+        worst = int(-1)
+        min_gap = real(1.0e30)
+        gap_index = int(-1)
         if wp.static(forces):
             for f in range(p.force_body_count):
                 w.block_force[block * p.force_body_count + f] = vec()
@@ -125,6 +137,8 @@ def make_integration_kernels(features):
             if b == LOST:
                 lost += 1
                 if not wp.isfinite(wp.length(s.x[i])):
+                    if nonfinite == 0:
+                        worst = i
                     nonfinite += 1  # went non-finite and was flagged by the grid: not "lost"
             elif b == FLUID:
                 v = s.v[i] + s.a[i] * (real(0.5) * dt)
@@ -132,11 +146,20 @@ def make_integration_kernels(features):
                 rho = s.rho[i]
                 speed = wp.length(v)
                 if not (wp.isfinite(speed) and wp.isfinite(rho) and wp.isfinite(s.x[i][0])):
+                    if nonfinite == 0:
+                        worst = i
                     nonfinite += 1
                 else:
                     max_speed = wp.max(max_speed, speed)
-                    max_deviation = wp.max(max_deviation, wp.abs(rho / p.rest_density - real(1.0)))
+                    deviation = wp.abs(rho / p.rest_density - real(1.0))
+                    if deviation > max_deviation and nonfinite == 0:
+                        worst = i
+                    max_deviation = wp.max(max_deviation, deviation)
                     min_dt = wp.min(min_dt, w.dt_local[i])
+                    if wp.static(walls):
+                        if w.wall_gap[i] < min_gap:
+                            min_gap = w.wall_gap[i]
+                            gap_index = i
             else:
                 if wp.static(forces):
                     slot = w.body_force_slot[b]
@@ -151,6 +174,9 @@ def make_integration_kernels(features):
         w.block_max_density_deviation[block] = max_deviation
         w.block_nonfinite[block] = nonfinite
         w.block_lost[block] = lost
+        w.block_worst_index[block] = worst
+        w.block_min_gap[block] = min_gap
+        w.block_gap_index[block] = gap_index
 
     @wp.func
     def choose_step(clock: wp.array(dtype=wp.float64), counters: wp.array(dtype=wp.int32)):
@@ -171,7 +197,8 @@ def make_integration_kernels(features):
         counters: wp.array(dtype=wp.int32),
         stats: wp.array(dtype=wp.float64),
     ):
-        """One thread: t += dt, reduce the blocks, record the force row, choose the next dt."""
+        """One thread: t += dt, reduce the blocks, record the force row, run the health monitor
+        (halt past a bound, naming the particle and the value), choose the next dt."""
         t = clock[TIME]
         target = clock[TARGET]
         if t >= target:
@@ -187,12 +214,23 @@ def make_integration_kernels(features):
         max_deviation = real(0.0)
         nonfinite = int(0)
         lost = int(0)
+        worst = int(-1)
+        first_nonfinite = int(-1)
+        min_gap = real(1.0e30)
+        gap_index = int(-1)
         for k in range(p.block_count):
             min_dt = wp.min(min_dt, w.block_min_dt[k])
             max_speed = wp.max(max_speed, w.block_max_speed[k])
+            if w.block_max_density_deviation[k] > max_deviation:
+                worst = w.block_worst_index[k]
             max_deviation = wp.max(max_deviation, w.block_max_density_deviation[k])
+            if w.block_nonfinite[k] > 0 and first_nonfinite < 0:
+                first_nonfinite = w.block_worst_index[k]
             nonfinite += w.block_nonfinite[k]
             lost += w.block_lost[k]
+            if w.block_min_gap[k] < min_gap:
+                min_gap = w.block_min_gap[k]
+                gap_index = w.block_gap_index[k]
         if wp.static(forces):
             row = counters[SERIES_ROWS]
             if row < p.series_capacity:
@@ -220,11 +258,35 @@ def make_integration_kernels(features):
         stats[STAT_MIN_DT] = wp.float64(min_dt)
         stats[STAT_NONFINITE] = wp.float64(nonfinite)
         stats[STAT_LOST] = wp.float64(lost)
+        stats[STAT_MIN_WALL_GAP] = wp.float64(min_gap)
         stable = wp.min(wp.float64(p.cfl) * wp.float64(min_dt), p.dt_viscous)
         clock[TIME] = t_new
         clock[DT_STABLE] = stable
+        reason = int(0)
+        index = int(-1)
+        value = wp.float64(0.0)
         if nonfinite > 0:
-            counters[HALTED] = 1
+            reason = HALT_NONFINITE
+            index = first_nonfinite
+            value = wp.float64(nonfinite)
+        elif max_deviation > p.monitor_density_deviation:
+            reason = HALT_DENSITY
+            index = worst
+            value = wp.float64(max_deviation)
+        elif min_gap < p.monitor_wall_gap:
+            reason = HALT_WALL_GAP
+            index = gap_index
+            value = wp.float64(min_gap)
+        elif lost > p.monitor_lost:
+            reason = HALT_LOST
+            value = wp.float64(lost)
+        elif stable < p.monitor_dt_floor:
+            reason = HALT_TIMESTEP
+            value = stable
+        if reason != 0:
+            counters[HALTED] = reason
+            stats[STAT_WORST_INDEX] = wp.float64(index)
+            stats[STAT_WORST_VALUE] = value
             clock[TARGET] = t_new
         choose_step(clock, counters)
 

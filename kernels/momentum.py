@@ -9,6 +9,7 @@ For fluid particle i (sums over fluid and wall neighbours j != i, m_j = m):
   (Morris, Fox & Zhu 1997; wall neighbours enter with their extrapolated no-slip velocity)
 Stable step of particle i, before the factor C:
   min(h / (c_i + |v_i| + max_j |mu_ij|), sqrt(h / |a_i|)).
+With walls, the distance to the nearest wall particle is kept for the health monitor.
 
 For a wall particle i of a structure whose force is recorded, the same pair terms over its fluid
 neighbours give m dv_i/dt, the force the fluid exerts on it: equal and opposite to what it exerts
@@ -31,6 +32,7 @@ def make_interaction_kernel(features):
     viscous = features.physical_viscosity
     forces = features.force_bodies
     gravity = features.gravity
+    walls = features.walls
 
     @wp.kernel(module="unique", enable_backward=False)
     def interaction(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
@@ -59,6 +61,7 @@ def make_interaction_kernel(features):
                 vi_visc = w.v_wall[i]
         acc = vec()
         mu_max = real(0.0)
+        gap = p.support_radius
         h = p.smoothing_length
         c = tk.cell_coords(xi, p)
         for row in range(wp.static(tk.rows)):
@@ -73,6 +76,9 @@ def make_interaction_kernel(features):
                     if r2 >= p.support_radius * p.support_radius:
                         continue
                     r = wp.sqrt(r2)
+                    if wp.static(walls):
+                        if j_is_wall:
+                            gap = wp.min(gap, r)
                     grad = tk.kernel_gradient(d, r, p)
                     rho_j = s.rho[j]
                     vj = s.v[j]
@@ -108,6 +114,8 @@ def make_interaction_kernel(features):
         if wp.static(gravity):
             acc += p.gravity
         s.a[i] = acc
+        if wp.static(walls):
+            w.wall_gap[i] = gap
         acoustic = h / (c_i + wp.length(vi) + mu_max)
         magnitude = wp.length(acc)
         force_limit = real(1.0e30)

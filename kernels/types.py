@@ -25,13 +25,22 @@ HALTED = wp.constant(3)
 SAMPLE_DUE = wp.constant(4)
 SAMPLE_ROWS = wp.constant(5)
 COUNTER_SLOTS = 6
+# values of counters[HALTED]: why the health monitor stopped the run (0: running)
+HALT_NONFINITE = wp.constant(1)
+HALT_DENSITY = wp.constant(2)
+HALT_WALL_GAP = wp.constant(3)
+HALT_LOST = wp.constant(4)
+HALT_TIMESTEP = wp.constant(5)
 # slots of the float64 statistics array written by the clock kernel
 STAT_MAX_SPEED = wp.constant(0)
 STAT_MAX_DENSITY_DEVIATION = wp.constant(1)
 STAT_MIN_DT = wp.constant(2)
 STAT_NONFINITE = wp.constant(3)
 STAT_LOST = wp.constant(4)
-STAT_COUNT = 5
+STAT_WORST_INDEX = wp.constant(5)  # state index of the particle that tripped the monitor
+STAT_WORST_VALUE = wp.constant(6)  # its value of the quantity that tripped it
+STAT_MIN_WALL_GAP = wp.constant(7)  # smallest fluid-wall particle distance [m]
+STAT_COUNT = 8
 
 PRECISIONS = {"float32": wp.float32, "float64": wp.float64}
 
@@ -99,6 +108,11 @@ def params_struct(dim: int, precision: str):
             "probe_column_count": int,  # values per probe sample row
             "probe_interval": wp.float64,  # [s]
             "gauge_step": real,  # vertical spacing of the wave-gauge samples [m]
+            # health monitor: the run halts past any of these bounds
+            "monitor_density_deviation": real,  # max |rho/rho0 - 1| [-]
+            "monitor_wall_gap": real,  # min fluid-wall particle distance [m]
+            "monitor_lost": int,  # max particles that left the domain
+            "monitor_dt_floor": wp.float64,  # min stable step [s]
         },
     )
 
@@ -138,8 +152,13 @@ def scratch_struct(features):
         "block_max_density_deviation": wp.array(dtype=real),
         "block_nonfinite": wp.array(dtype=wp.int32),
         "block_lost": wp.array(dtype=wp.int32),
+        "block_worst_index": wp.array(dtype=wp.int32),  # first non-finite, else max deviation
+        "block_min_gap": wp.array(dtype=real),  # min fluid-wall distance [m]
+        "block_gap_index": wp.array(dtype=wp.int32),
         "rho_new": wp.array(dtype=real),  # density after this step's density pass
     }
+    if features.walls:
+        fields["wall_gap"] = wp.array(dtype=real)  # per fluid particle: nearest wall particle [m]
     if features.physical_viscosity:
         fields["v_wall"] = wp.array(dtype=vec)  # Adami extrapolated wall velocity [m/s]
     if features.moving_walls:

@@ -150,14 +150,16 @@ def test_restart_continues_bit_for_bit(tmp_path):
             assert np.array_equal(fa[series][:], fb[series][:], equal_nan=True), series
 
 
-@pytest.mark.parametrize("command", [[], ["run"], ["list"], ["export"], ["render"], ["plot"]])
+@pytest.mark.parametrize(
+    "command", [[], ["run"], ["list"], ["export"], ["render"], ["plot"], ["study"]]
+)
 def test_help_is_complete(command):
     done = subprocess.run(
         [sys.executable, "-m", "warpsph.cli", *command, "--help"], capture_output=True, text=True
     )
     assert done.returncode == 0 and done.stdout.startswith("usage: warpsph")
     if not command:
-        for sub in ("run", "list", "export", "render", "plot"):
+        for sub in ("run", "list", "export", "render", "plot", "study"):
             assert sub in done.stdout
     if command == ["run"]:
         for option in (
@@ -213,8 +215,15 @@ def test_unstable_run_exits_1_and_keeps_the_frames(tmp_path, monkeypatch, capsys
     )
     assert code == 1
     message = capsys.readouterr().err.strip().splitlines()[-1]
-    assert message.startswith("warpsph: run failed: non-finite state at t = ")
-    assert "lower cfl" in message
+    assert message.startswith("warpsph: run failed: t = ")
+    assert "non-finite state" in message and "lower cfl" in message
     with h5py.File(tmp_path / "hydrostatic_tank.h5") as f:
         times = [f["frames"][k].attrs["time"] for k in sorted(f["frames"])]
+        failure = f["failure"]
+        assert failure.attrs["reason"] == "nonfinite" and failure.attrs["particle_id"] >= 0
+        assert f"particle id {failure.attrs['particle_id']}" in message
+        # the state at the failing step: the poisoned particle, and only it, is non-finite
+        bad = ~np.isfinite(failure["x"][:]).all(axis=1)
+        assert np.count_nonzero(bad) == 1
+        assert failure["id"][:][bad][0] == failure.attrs["particle_id"]
     assert times == pytest.approx([0.0, 0.01])

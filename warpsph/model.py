@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Box, Sphere
+from .geometry import Box, Sphere, Tank
 from .kernels.smoothing import kernel_normalisation
 from .scene import FLOWS, Scene, SceneError, require
 
@@ -61,9 +62,55 @@ class Model:
         return int(np.count_nonzero(self.bodies == FLUID))
 
 
+BYTES_PER_PARTICLE = 600
+"""Host bytes per particle while a model is built and run (float64 generation arrays, two
+states, scratch, one frame's copy), an upper estimate for the memory check."""
+
+
+def available_memory() -> int:
+    """Bytes of memory the OS can still give this process (MemAvailable; total if unknown)."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def estimate_particles(scene: Scene) -> int:
+    """Upper estimate of the particle count from the shapes' bounding boxes (walls padded by
+    their layers), without generating a single particle."""
+    layers = scene.wall_layers
+    total = 0.0
+    for shape in [b.shape for b in scene.fluids] + [b.shape for b in scene.bodies]:
+        size = np.asarray(shape.hi, dtype=np.float64) - np.asarray(shape.lo, dtype=np.float64)
+        cells = size / scene.dx
+        total += float(np.prod(cells + 2 * layers + 1))
+        if isinstance(shape, Tank):  # a shell: the inside holds no wall particles
+            total -= float(np.prod(np.maximum(cells - 1, 0)))
+    return int(total)
+
+
+def check_memory(scene: Scene, available: int | None = None) -> None:
+    """Fail early, with the numbers, when the resolution would not fit in memory."""
+    count = estimate_particles(scene)
+    need = count * BYTES_PER_PARTICLE * (2 if scene.precision == "float64" else 1)
+    have = available_memory() if available is None else available
+    require(
+        need <= have,
+        "dx",
+        scene.dx,
+        f"a resolution that fits in memory (~{count:.3g} particles need ~{need / 1e9:.3g} GB, "
+        f"{have / 1e9:.3g} GB available)",
+    )
+
+
 def build_model(scene: Scene) -> Model:
     """Validate ``scene``, generate its particles and derive constants and features."""
     scene.validate()
+    check_memory(scene)
     dim, dx = scene.dim, scene.dx
     fluid = scene.fluid
     h = scene.smoothing_length
@@ -178,6 +225,10 @@ def build_model(scene: Scene) -> Model:
         "probe_column_count": probes["column_count"],
         "probe_interval": scene.sample_interval,
         "gauge_step": 0.5 * dx,
+        "monitor_density_deviation": scene.monitor_density,
+        "monitor_wall_gap": scene.monitor_wall_gap * dx,
+        "monitor_lost": int(scene.monitor_lost_fraction * len(fluid_pts)),
+        "monitor_dt_floor": scene.monitor_dt_ratio * scene.cfl * h / c0,
     }
     features = Features(
         dim=dim,

@@ -12,6 +12,8 @@ Layout:
                the body's torque origin; 2D values are per unit depth. One row per step.
   /series/probes/NAME   rows: t [s], value(s) (pressure [Pa], velocity [m/s] or surface
                elevation [m]; NaN where dry). One row per probe sample.
+  /failure     only when the health monitor stopped the run: attrs reason, step, time [s],
+               particle_id, value, message; datasets of the state at the failing step.
 Each series dataset carries a ``columns`` attribute. CSV copies are written beside the file.
 """
 
@@ -88,6 +90,19 @@ class Recorder:
         for name, values in fields.items():
             group.create_dataset(name, data=values)
         self.frame_count += 1
+        self.file.flush()
+
+    def write_failure(self, attrs: dict, fields: dict) -> None:
+        """/failure: why the health monitor stopped the run (attrs: reason, step, time,
+        particle_id, value, message, ...) and the state at the failing step (datasets like a
+        frame's, for diagnosis). Frames (the last one is the last good state) stay as they were."""
+        if "failure" in self.file:
+            del self.file["failure"]
+        group = self.file.create_group("failure")
+        for key, value in attrs.items():
+            group.attrs[key] = json.dumps(value) if isinstance(value, list) else value
+        for name, values in fields.items():
+            group.create_dataset(name, data=values)
         self.file.flush()
 
     def append_series(self, group: str, name: str, rows: np.ndarray) -> None:

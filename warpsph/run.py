@@ -138,14 +138,13 @@ def run(
             if recorder is not None:
                 for (group, name), rows in solver.take_series().items():
                     recorder.append_series(group, name, rows)
-            if solver.halted:
-                raise SimulationError(
-                    f"non-finite state at t = {solver.time:.6g} s, step {solver.steps} "
-                    f"({stats['nonfinite']} fluid particles; last max |v| = "
-                    f"{stats['max_speed']:.3g} m/s, c0 = {c0:.3g} m/s): lower cfl (now "
-                    f"{scene.cfl}), raise sound_speed, or raise q1/q2; frames up to the previous "
-                    f"output are kept"
-                )
+            failure = solver.failure()
+            if failure is not None:
+                message = diagnosis(failure, scene, model, stats)
+                if recorder is not None:
+                    state = failure.pop("state")
+                    recorder.write_failure({**failure, "message": message}, state)
+                raise SimulationError(message)
             if recorder is not None:
                 recorder.write_frame(frame_attrs(solver), solver.fields())
             if not warned and stats["max_speed"] > 0.1 * c0:
@@ -182,6 +181,55 @@ def run(
             recorder.write_csv()
             recorder.close()
     return result
+
+
+def diagnosis(failure: dict, scene: Scene, model, stats: dict) -> str:
+    """One message for a run the health monitor stopped: where, what, why, and what to change."""
+    c0 = model.constants["sound_speed"]
+    dx = scene.dx
+    where = f"t = {failure['time']:.6g} s, step {failure['step']}"
+    who = f"particle id {failure['particle_id']}" if failure["particle_id"] >= 0 else ""
+    if "position" in failure:
+        who += " at x = (" + ", ".join(f"{v:.4g}" for v in failure["position"]) + ") m"
+    value = failure["value"]
+    speed = f"max |v| = {stats['max_speed']:.3g} m/s, c0 = {c0:.3g} m/s"
+    reason = failure["reason"]
+    if reason == "nonfinite":
+        text = (
+            f"non-finite state ({int(value)} fluid particles; first: {who}; last {speed}): the "
+            f"step outran the dynamics: lower cfl (now {scene.cfl}), raise sound_speed, or "
+            f"raise q1/q2"
+        )
+    elif reason == "density":
+        text = (
+            f"|rho/rho0 - 1| = {value:.3g} at {who} exceeds monitor_density = "
+            f"{scene.monitor_density} ({speed}): the EOS is too soft for this flow: raise "
+            f"sound_speed or max_speed (c0 >= 10 v_max), or raise q1 for an impact"
+        )
+    elif reason == "wall_gap":
+        text = (
+            f"{who} came within {value:.3g} m = {value / dx:.2f} dx of a wall particle "
+            f"(monitor_wall_gap = {scene.monitor_wall_gap} dx; {speed}): it is going through "
+            f"the wall: raise sound_speed, lower cfl, raise q1, or refine dx"
+        )
+    elif reason == "lost":
+        text = (
+            f"{int(value)} particles left the domain (more than monitor_lost_fraction = "
+            f"{scene.monitor_lost_fraction} of the fluid; {speed}): enlarge the domain or close "
+            f"the tank; if they were thrown out, lower cfl or raise q1"
+        )
+    else:
+        nominal = scene.cfl * model.constants["smoothing_length"] / c0
+        text = (
+            f"the stable step fell to {value:.3g} s, {value / nominal:.2g} of the nominal "
+            f"C h / c0 = {nominal:.3g} s (monitor_dt_ratio = {scene.monitor_dt_ratio}; {speed}): "
+            f"a particle accelerates without bound (a pressure spike or a collapsing pair): "
+            f"raise q1/q2, or refine dx"
+        )
+    return (
+        f"{where}: {text}; the frames up to the previous output (the last good state) are kept, "
+        f"the state at the failure is in /failure"
+    )
 
 
 def frame_attrs(solver: Solver) -> dict:

@@ -270,6 +270,11 @@ class Scene:
     block with the hydrostatic density of its own depth below its top. probe_interval: time
     between probe samples (None: output_interval / 10). snapshot_times: extra frame times [s]
     (hit exactly, like the regular ones), e.g. the instants of an experiment's photographs.
+
+    Health monitor (checked on the device every step; the run stops with a diagnosis past any
+    bound): monitor_density: max |rho/rho0 - 1|; monitor_wall_gap: min distance of a fluid
+    particle to a wall particle, in dx; monitor_lost_fraction: max fraction of the fluid that
+    may leave the domain; monitor_dt_ratio: min stable step over the nominal C h / c0.
     """
 
     dim: int = 2
@@ -288,6 +293,10 @@ class Scene:
     periodic: tuple | None = None
     hydrostatic_init: bool = True
     probe_interval: float | None = None
+    monitor_density: float = 0.1
+    monitor_wall_gap: float = 0.1
+    monitor_lost_fraction: float = 0.01
+    monitor_dt_ratio: float = 1.0e-3
     fluids: list = field(default_factory=list)
     bodies: list = field(default_factory=list)
     probes: list = field(default_factory=list)
@@ -356,6 +365,14 @@ class Scene:
     # -- validation ---------------------------------------------------------------------------
     def validate(self) -> Scene:
         require(self.dim in (2, 3), "dim", self.dim, "2 or 3")
+        for name, lo, hi in (
+            ("monitor_density", 1e-4, 10.0),
+            ("monitor_wall_gap", 0.0, 1.0),
+            ("monitor_lost_fraction", 0.0, 1.0),
+            ("monitor_dt_ratio", 0.0, 1.0),
+        ):
+            value = getattr(self, name)
+            require(_finite(value) and lo <= value <= hi, name, value, f"a number in [{lo}, {hi}]")
         require(
             _finite(self.dx) and 1e-6 <= self.dx <= 10.0, "dx", self.dx, "a number in [1e-6, 10] m"
         )
@@ -497,6 +514,10 @@ class Scene:
         "precision",
         "hydrostatic_init",
         "probe_interval",
+        "monitor_density",
+        "monitor_wall_gap",
+        "monitor_lost_fraction",
+        "monitor_dt_ratio",
     )
     MATERIAL = {
         "rest_density": (),

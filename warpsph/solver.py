@@ -20,6 +20,11 @@ from .kernels.types import (
     COUNTER_SLOTS,
     DT,
     DT_STABLE,
+    HALT_DENSITY,
+    HALT_LOST,
+    HALT_NONFINITE,
+    HALT_TIMESTEP,
+    HALT_WALL_GAP,
     HALTED,
     NEXT_SAMPLE,
     SAMPLE_ROWS,
@@ -29,13 +34,25 @@ from .kernels.types import (
     STAT_MAX_DENSITY_DEVIATION,
     STAT_MAX_SPEED,
     STAT_MIN_DT,
+    STAT_MIN_WALL_GAP,
     STAT_NONFINITE,
+    STAT_WORST_INDEX,
+    STAT_WORST_VALUE,
     STEP,
     TIME,
     scalar_types,
     state_fields,
 )
 from .model import Model
+
+HALT_REASONS = {
+    int(HALT_NONFINITE): "nonfinite",
+    int(HALT_DENSITY): "density",
+    int(HALT_WALL_GAP): "wall_gap",
+    int(HALT_LOST): "lost",
+    int(HALT_TIMESTEP): "timestep",
+}
+"""Names of the health monitor's halt reasons (counters[HALTED])."""
 
 SERIES_CAPACITY = 4096
 """Steps between two host reads at most (rows of the on-device force series buffer)."""
@@ -332,6 +349,32 @@ class Solver:
     def halted(self) -> bool:
         return bool(self.counters.numpy()[HALTED])
 
+    def failure(self) -> dict | None:
+        """What stopped a halted run (None if running): the monitor's reason, step, time, the
+        particle (id, position, velocity, density) and value that tripped it, and the state at
+        the failing step ("state", the arrays of ``fields()``; idle steps after the halt only
+        copy it, in the same order)."""
+        counters, stats = self.counters.numpy(), self.stats.numpy()
+        reason = int(counters[HALTED])
+        if reason == 0:
+            return None
+        state = self.fields()
+        out = {
+            "reason": HALT_REASONS[reason],
+            "step": int(counters[STEP]),
+            "time": float(self.clock.numpy()[TIME]),
+            "value": float(stats[STAT_WORST_VALUE]),
+            "particle_id": -1,
+            "state": state,
+        }
+        index = int(stats[STAT_WORST_INDEX])
+        if index >= 0:
+            out["particle_id"] = int(state["id"][index])
+            for name, key in (("x", "position"), ("v", "velocity"), ("rho", "density")):
+                value = state[name][index]
+                out[key] = value.tolist() if hasattr(value, "tolist") else float(value)
+        return out
+
     def statistics(self) -> dict:
         s = self.stats.numpy()
         clock = self.clock.numpy()
@@ -341,6 +384,7 @@ class Solver:
             "min_particle_dt": float(s[STAT_MIN_DT]),
             "nonfinite": int(s[STAT_NONFINITE]),
             "lost": int(s[STAT_LOST]),
+            "min_wall_gap": float(s[STAT_MIN_WALL_GAP]),
             "dt": float(clock[DT_STABLE]),
         }
 

@@ -1,0 +1,55 @@
+"""Nothing lost: a run killed with SIGKILL mid-way leaves a run file whose completed frames read
+back, and `warpsph run --restart` continues it to the trajectory of an uninterrupted run, bit
+for bit (CPU)."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+from warpsph.cli import main
+from warpsph.recorder import read_frame
+
+COMMON = ["--dx", "0.025", "--quiet", "--set", "output_interval=0.05"]
+
+
+def frame_count(path) -> int:
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            return len(f["frames"])
+    except (OSError, KeyError):
+        return 0
+
+
+def test_sigkill_keeps_frames_and_restart_matches_an_uninterrupted_run(tmp_path):
+    killed_dir, whole_dir = tmp_path / "killed", tmp_path / "whole"
+    command = [sys.executable, "-m", "warpsph.cli", "run", "hydrostatic_tank", "--t-end", "100"]
+    proc = subprocess.Popen([*command, *COMMON, "--out", str(killed_dir)], cwd=tmp_path)
+    killed = killed_dir / "hydrostatic_tank.h5"
+    deadline = time.time() + 300
+    while frame_count(killed) < 4 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.1)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    with h5py.File(killed) as f:  # every completed frame reads back
+        names = sorted(f["frames"])
+        assert len(names) >= 4
+        for name in names:
+            assert f["frames"][name]["x"].shape == f["frames"][names[0]]["x"].shape
+        last = f["frames"][names[-1]].attrs["time"]
+    end = f"{last + 0.25:.2f}"
+    assert main(["run", "--restart", str(killed), "--t-end", end, "--quiet"]) == 0
+    assert main(["run", "hydrostatic_tank", "--t-end", end, *COMMON, "--out", str(whole_dir)]) == 0
+    a, b = read_frame(whole_dir / "hydrostatic_tank.h5"), read_frame(killed)
+    assert a["time"] == b["time"] and a["step"] == b["step"]
+    for name in ("x", "v", "rho", "a", "id"):
+        assert np.array_equal(a[name], b[name]), name
+    with h5py.File(whole_dir / "hydrostatic_tank.h5") as fa, h5py.File(killed) as fb:
+        assert len(fa["frames"]) == len(fb["frames"])
+        series = "series/force/tank"
+        assert np.array_equal(fa[series][:], fb[series][:]), series

@@ -1,0 +1,75 @@
+"""The health monitor: each bound stops a run that crosses it, on the device, with one message
+naming step, time, particle, quantity and remedy; the frames already written stay readable and
+the state at the failure is kept in /failure."""
+
+import h5py
+import pytest
+
+from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene, Tank
+from warpsph.run import run
+from warpsph.solver import SimulationError
+
+
+def block_scene(sound_speed, velocity=(0.0, 0.0), domain=None, **monitor):
+    """A 0.2 x 0.1 m block of water 2 cm above the floor of a closed 0.4 m tank."""
+    water = Fluid(
+        rest_density=1000.0,
+        viscosity=0.0,
+        eos=Murnaghan(sound_speed=sound_speed),
+        artificial_viscosity=ArtificialViscosity(q1=0.0, q2=0.0),
+    )
+    scene = Scene(dim=2, dx=0.01, end_time=0.2, output_interval=0.01, domain=domain, **monitor)
+    scene.hydrostatic_init = False
+    scene.add_fluid(water, Box((0.1, 0.02), (0.3, 0.12)), velocity=velocity)
+    scene.add_walls(Tank((0.0, 0.0), (0.4, 0.4), open_top=False))
+    return scene
+
+
+def failing_run(tmp_path, scene):
+    path = tmp_path / "run.h5"
+    with pytest.raises(SimulationError) as caught:
+        run(scene, out=path, quiet=True)
+    message = str(caught.value)
+    with h5py.File(path) as f:
+        attrs = dict(f["failure"].attrs)
+        frames = sorted(f["frames"])
+        last_time = f["frames"][frames[-1]].attrs["time"]
+    assert message.startswith(f"t = {attrs['time']:.6g} s, step {attrs['step']}: ")
+    assert attrs["message"] == message
+    assert last_time <= attrs["time"]  # the frames before the failure are kept
+    return attrs, message
+
+
+def test_too_soft_eos_trips_the_density_bound(tmp_path):
+    # a block thrown at the floor at 5 m/s with c0 = 10 m/s (c0 = 2 |v|): it compresses by more
+    # than 5 % on impact
+    scene = block_scene(10.0, velocity=(0.0, -5.0), monitor_density=0.05)
+    attrs, message = failing_run(tmp_path, scene)
+    assert attrs["reason"] == "density" and attrs["value"] > 0.05
+    assert f"particle id {attrs['particle_id']}" in message and "raise sound_speed" in message
+
+
+def test_penetrating_a_wall_trips_the_gap_bound(tmp_path):
+    scene = block_scene(10.0, velocity=(0.0, -5.0), monitor_density=10.0, monitor_wall_gap=0.5)
+    attrs, message = failing_run(tmp_path, scene)
+    assert attrs["reason"] == "wall_gap" and attrs["value"] < 0.5 * 0.01
+    assert "going through the wall" in message
+
+
+def test_leaving_the_domain_trips_the_lost_bound(tmp_path):
+    # no tank under a falling block: it drops out of the domain box
+    water = Fluid(eos=Murnaghan(sound_speed=20.0))
+    scene = Scene(dim=2, dx=0.02, end_time=1.0, output_interval=0.05)
+    scene.domain = ((-0.1, -0.2), (0.5, 0.3))
+    scene.add_fluid(water, Box((0.0, 0.0), (0.4, 0.2)))
+    attrs, message = failing_run(tmp_path, scene)
+    assert attrs["reason"] == "lost" and attrs["value"] > 0.01 * 200
+    assert "enlarge the domain" in message
+
+
+def test_collapsing_step_trips_the_timestep_bound(tmp_path):
+    # any motion lowers the stable step below the nominal C h / c0: a floor at 99.9 % of it trips
+    scene = block_scene(20.0, velocity=(0.0, -1.0), monitor_dt_ratio=0.999)
+    attrs, message = failing_run(tmp_path, scene)
+    assert attrs["reason"] == "timestep" and attrs["step"] <= 2
+    assert "stable step fell" in message
