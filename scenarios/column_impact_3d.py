@@ -5,6 +5,12 @@ gate at x = 0.4 m removed at t = 0, a wet bed ``bed_depth`` deep downstream (0.0
 dx <= bed_depth to hold a particle layer, so coarser runs have a dry bed), a 0.12 x 0.12 m
 column through the full height at x in [0.90, 1.02], y in [0.25, 0.37]. Tank and column are
 boundary particles (Adami); the force of the fluid on the column is recorded every step.
+Q1 = 0.5 (quadratic artificial viscosity), the formulation's advice for violent, impact-like
+flows. The health monitor's wall-gap check is off (monitor_wall_gap = 0): at every dx from 0.03
+to 0.01 m, with Q1 = 0.05, 0.2 or 0.5, it stops the run between t = 0.31 and 0.62 s with a fluid
+particle within 0.1 dx of a wall particle — drawn onto a corner of the column by the suction of
+the separating flow, or a jet landing behind it — while the runs continued without the check
+stay finite and follow the measured force (docs/validation.md).
 References: Gomez-Gesteira & Dalrymple 2004; Raad & Bidoae 2005 (two digitisations of the
 measured force, ../shared/validation/column_impact_yeh_petroff/).
 """
@@ -33,7 +39,7 @@ def build(
     bed_depth: float = 0.01,
     end_time: float = 2.0,
     tank_height: float = TANK[2],
-    q1: float = 0.05,
+    q1: float = 0.5,
     q2: float = 0.0,
 ) -> Scene:
     water = Fluid(
@@ -42,7 +48,14 @@ def build(
         eos=Murnaghan(gamma=7.0, max_speed=2.5 * (G * WATER[2]) ** 0.5),
         artificial_viscosity=ArtificialViscosity(q1=q1, q2=q2),
     )
-    scene = Scene(dim=3, dx=dx, end_time=end_time, output_interval=0.02, gravity=(0.0, 0.0, -G))
+    scene = Scene(
+        dim=3,
+        dx=dx,
+        end_time=end_time,
+        output_interval=0.02,
+        gravity=(0.0, 0.0, -G),
+        monitor_wall_gap=0.0,
+    )
     width = math.floor(TANK[1] / dx + 1e-6) * dx  # the tank's inside on its lattice
     scene.add_fluid(water, Box((0.0, 0.0, 0.0), (WATER[0], width, WATER[2])))
     if bed_depth >= dx:

@@ -1,4 +1,4 @@
-"""Command line: ``warpsph run | list | export | render | plot | study``.
+"""Command line: ``warpsph run | list | export | render | plot | study | stability``.
 
 Exit codes: 0 success, 1 run failure (the run went unstable), 2 usage error (bad option).
 """
@@ -205,6 +205,28 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--t-end", type=float, help="end time [s]")
     study.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
     study.add_argument("--out", default="results/study", help="folder (default results/study)")
+
+    stability = sub.add_parser(
+        "stability",
+        help="the stability suite: stiff and extreme cases, CFL sweep, long runs",
+        epilog=EPILOG,
+        description="Run named stiff and extreme cases for a fixed simulated time each and "
+        "report stable/unstable (with the health monitor's reason, time and step), max density "
+        "deviation, max |v|/c0, energy change and dt statistics; cfl_sweep bisects for the "
+        "largest stable CFL per c0/v_max; long_hydrostatic holds a tank for 100 000 steps in "
+        "float32 and float64. Writes OUT/stability.json and .csv.",
+    )
+    stability.add_argument(
+        "cases", nargs="*", metavar="CASE", help="case names (default: all); see --list"
+    )
+    stability.add_argument("--list", action="store_true", help="list the cases and exit")
+    stability.add_argument(
+        "--size", default="default", choices=("small", "default"), help="resolution"
+    )
+    stability.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    stability.add_argument(
+        "--out", default="results/stability", help="folder (default results/stability)"
+    )
     return parser
 
 
@@ -232,6 +254,17 @@ def main(argv=None) -> int:
 
             for path in plot(args.file, args.names, args.out):
                 print(f"wrote {path}")
+            return 0
+        if args.command == "stability":
+            from .stability import CASES, run_suite
+
+            if args.list:
+                for case in CASES.values():
+                    print(f"{case.name:28s} {case.description} ({case.parameters})")
+                print(f"{'cfl_sweep':28s} largest stable CFL of the dry dam break per c0/v_max")
+                print(f"{'long_hydrostatic':28s} a tank at rest for 100 000 steps, f32 and f64")
+                return 0
+            run_suite(args.cases, args.size, args.out, args.device)
             return 0
         if args.command == "study":
             from .study import run_study

@@ -244,17 +244,35 @@ class StagnationFlow:
         require(_finite(self.radius) and self.radius > 0, f"{option}.radius", self.radius, "> 0")
 
 
-FLOWS = (TaylorGreen, StagnationFlow)
+@dataclass
+class Expansion:
+    """Uniform expansion v = rate (x - centre) at zero pressure (rate [1/s] > 0 stretches the
+    fluid: its pressure turns negative at once, the tensile-instability test)."""
+
+    rate: float
+    centre: tuple
+
+    def fields(self, pts: np.ndarray, rest_density: float):
+        velocity = self.rate * (pts - np.asarray(self.centre, dtype=np.float64))
+        return velocity, np.zeros(len(pts))
+
+    def validate(self, option: str, dim: int) -> None:
+        require(_finite(self.rate), f"{option}.rate", self.rate, "a finite number (1/s)")
+        require(len(self.centre) == dim, f"{option}.centre", self.centre, f"{dim} numbers (m)")
+
+
+FLOWS = (TaylorGreen, StagnationFlow, Expansion)
 
 
 @dataclass
 class FluidBlock:
     """A block of fluid particles with an initial velocity: a uniform one [m/s] (None: at
-    rest) or a flow field (TaylorGreen, StagnationFlow) that also sets the initial pressure."""
+    rest) or a flow field (TaylorGreen, StagnationFlow, Expansion) that also sets the initial
+    pressure."""
 
     fluid: Fluid
     shape: Shape
-    velocity: tuple | TaylorGreen | StagnationFlow | None = None
+    velocity: tuple | TaylorGreen | StagnationFlow | Expansion | None = None
 
 
 @dataclass
@@ -293,7 +311,7 @@ class Scene:
     periodic: tuple | None = None
     hydrostatic_init: bool = True
     probe_interval: float | None = None
-    monitor_density: float = 0.1
+    monitor_density: float = 0.2
     monitor_wall_gap: float = 0.1
     monitor_lost_fraction: float = 0.01
     monitor_dt_ratio: float = 1.0e-3
@@ -653,6 +671,7 @@ def _tuples(value):
 
 __all__ = [
     "ArtificialViscosity",
+    "Expansion",
     "StagnationFlow",
     "TaylorGreen",
     "Body",

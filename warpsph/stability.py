@@ -1,0 +1,330 @@
+"""``warpsph stability``: named stiff and extreme cases, each run for a fixed simulated time.
+
+Every case reports stable / unstable (the health monitor's verdict, with the time, step and
+reason of a failure), the max density deviation, max |v|/c0, the change of the mechanical
+energy (kinetic + gravitational above the lowest initial fluid particle, relative to its
+initial value: dissipation is negative, a spurious gain positive), and the dt statistics.
+``cfl_sweep`` bisects for the largest stable CFL at several c0/v_max;
+``long_hydrostatic`` holds a tank at rest for >= 100 000 steps and reports the drift of the
+pressure, the fluid volume and the particle positions. ``size`` scales the resolution: "small"
+(the tests), "default" (docs/stability.md).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import Box, Sphere, Tank
+from .model import build_model
+from .scene import ArtificialViscosity, Fluid, Murnaghan, Scene, SceneError
+from .solver import Solver
+
+G = 9.81
+COLUMN = 0.05715  # a [m], the Martin & Moyce column
+SIZES = {"small": 0.5, "default": 1.0}
+"""Resolution factor per size (dx = base dx / factor)."""
+
+
+@dataclass
+class Case:
+    """A named case: ``build(factor)`` returns the scene; ``parameters`` says what it varies."""
+
+    name: str
+    description: str
+    build: object
+    parameters: str
+    checkpoints: int = 20
+    extra: dict = field(default_factory=dict)
+
+
+def _water(sound_speed, q1=0.05, q2=0.0, viscosity=1.0e-3):
+    return Fluid(
+        rest_density=1000.0,
+        viscosity=viscosity,
+        eos=Murnaghan(gamma=7.0, sound_speed=sound_speed),
+        artificial_viscosity=ArtificialViscosity(q1=q1, q2=q2),
+    )
+
+
+def dam_break(factor, sound_speed, q1=0.05, q2=0.0, viscosity=1.0e-3, shepard=30, cfl=0.25):
+    """The dry dam break (column a x 2a in a 4a x 3a tank) to t = 0.25 s (T = 4.6)."""
+    a = COLUMN
+    scene = Scene(dim=2, dx=a / (40 * factor), end_time=0.25, output_interval=0.25, cfl=cfl)
+    scene.shepard_interval = shepard
+    scene.add_fluid(_water(sound_speed, q1, q2, viscosity), Box((0.0, 0.0), (a, 2 * a)))
+    scene.add_walls(Tank((0.0, 0.0), (4 * a, 3 * a)))
+    return scene
+
+
+V_DAM = math.sqrt(2 * G * 2 * COLUMN)
+"""v_max of the dry dam break: free fall from the column height 2a [m/s]."""
+
+
+def impact_block(factor):
+    """A 0.1 x 0.1 m block at 10 m/s into the side wall of a closed tank (c0 = 10 v = 100 m/s,
+    Q1 = 0.1 as the formulation recommends for impacts), to 0.05 s."""
+    scene = Scene(dim=2, dx=0.005 / factor, end_time=0.05, output_interval=0.05)
+    scene.hydrostatic_init = False
+    scene.add_fluid(_water(100.0, q1=0.1), Box((0.05, 0.0), (0.15, 0.1)), velocity=(10.0, 0.0))
+    scene.add_walls(Tank((0.0, 0.0), (0.3, 0.3), open_top=False))
+    return scene
+
+
+def drop_on_pool(factor):
+    """A 2 cm drop released 0.3 m above a 5 cm pool (impact at 2.4 m/s, c0 = 30 m/s), to
+    0.35 s."""
+    scene = Scene(dim=2, dx=0.0025 / factor, end_time=0.35, output_interval=0.35)
+    scene.add_fluid(_water(30.0), Box((0.0, 0.0), (0.3, 0.05)))
+    scene.add_fluid(_water(30.0), Sphere((0.15, 0.35), 0.02))
+    scene.add_walls(Tank((0.0, 0.0), (0.3, 0.45)))
+    return scene
+
+
+def tension_patch(factor):
+    """A free 0.2 x 0.2 m patch stretched by v = 0.5 (x - c) [1/s] without gravity: its density
+    falls and its pressure turns negative at once (the tensile-instability test), c0 = 10 m/s,
+    to 0.2 s. warpsph offers no tensile correction; the case shows what happens without one."""
+    from .scene import Expansion
+
+    scene = Scene(dim=2, dx=0.005 / factor, end_time=0.2, output_interval=0.2, gravity=(0, 0))
+    scene.hydrostatic_init = False
+    scene.domain = ((-0.3, -0.3), (0.5, 0.5))
+    flow = Expansion(0.5, (0.1, 0.1))
+    scene.add_fluid(_water(10.0, viscosity=0.0), Box((0.0, 0.0), (0.2, 0.2)), velocity=flow)
+    return scene
+
+
+def hydrostatic(factor, precision="float32", end_time=20.0):
+    """The 0.5 m hydrostatic tank (dx = 0.05 / factor), held at rest for ``end_time``."""
+    scene = Scene(dim=2, dx=0.05 / factor, end_time=end_time, output_interval=end_time)
+    scene.precision = precision
+    scene.add_fluid(
+        _water(10 * math.sqrt(2 * G * 0.5), q2=0.1, viscosity=0.0), Box((0, 0), (0.5, 0.5))
+    )
+    scene.add_walls(Tank((0.0, 0.0), (0.5, 0.625)))
+    return scene
+
+
+CASES = {
+    c.name: c
+    for c in [
+        *[
+            Case(
+                f"stiff_eos_c{k}",
+                "dry dam break, c0 = k v_max",
+                (lambda f, k=k: dam_break(f, k * V_DAM)),
+                f"c0 = {k} v_max = {k * V_DAM:.3g} m/s",
+            )
+            for k in (10, 20, 40)
+        ],
+        Case(
+            "low_dissipation_shepard",
+            "dry dam break, Q1 = Q2 = 0, mu = 0, Shepard every 30 steps",
+            lambda f: dam_break(f, 20 * V_DAM, q1=0.0, q2=0.0, viscosity=0.0),
+            "Q1 = Q2 = 0, mu = 0, Shepard/30",
+        ),
+        Case(
+            "low_dissipation_no_shepard",
+            "dry dam break, Q1 = Q2 = 0, mu = 0, no Shepard re-initialisation",
+            lambda f: dam_break(f, 20 * V_DAM, q1=0.0, q2=0.0, viscosity=0.0, shepard=0),
+            "Q1 = Q2 = 0, mu = 0, no Shepard",
+        ),
+        Case("impact_block", "block at 10 m/s into a wall", impact_block, "v = 10 m/s, c0 = 100"),
+        Case("drop_on_pool", "drop falling onto a pool", drop_on_pool, "impact 2.4 m/s, c0 = 30"),
+        Case("tension_patch", "stretched free patch", tension_patch, "expansion 0.5 1/s, c0 = 10"),
+    ]
+}
+
+
+def run_case(scene: Scene, checkpoints: int = 20, device: str = "cpu") -> dict:
+    """Run ``scene`` to its end time (no files), sampling the energy at ``checkpoints`` times."""
+    model = build_model(scene)
+    solver = Solver(model, device=device)
+    solver.prepare()
+    c0 = model.constants["sound_speed"]
+    mass = model.constants["particle_mass"]
+    gravity = np.asarray(scene.gravity, dtype=np.float64)
+    fluid0 = model.bodies == -1
+    floor = float((model.positions[fluid0] @ -gravity).min()) if np.any(gravity) else 0.0
+
+    def energy(fields):
+        """Kinetic + gravitational energy above the lowest initial fluid particle [J]."""
+        fluid = fields["body"] == -1
+        v = fields["v"][fluid].astype(np.float64)
+        height = fields["x"][fluid].astype(np.float64) @ -gravity - floor
+        return 0.5 * mass * float(np.sum(v * v)) + mass * float(np.sum(height))
+
+    e0 = energy(solver.fields())
+    scale = max(e0, 1e-300)
+    worst = {"max_density_deviation": 0.0, "max_speed": 0.0, "min_dt": math.inf}
+    start = time.perf_counter()
+    failure = None
+    for k in range(1, checkpoints + 1):
+        solver.advance_to(scene.end_time * k / checkpoints)
+        stats = solver.statistics()
+        worst["max_density_deviation"] = max(
+            worst["max_density_deviation"], stats["max_density_deviation"]
+        )
+        worst["max_speed"] = max(worst["max_speed"], stats["max_speed"])
+        worst["min_dt"] = min(worst["min_dt"], stats["dt"])
+        failure = solver.failure()
+        if failure is not None:
+            break
+    wall = time.perf_counter() - start
+    out = {
+        "stable": failure is None,
+        "particles": model.particle_count,
+        "steps": solver.steps,
+        "t_reached": solver.time,
+        "wall_s": wall,
+        "max_density_deviation": worst["max_density_deviation"],
+        "max_speed_over_c0": worst["max_speed"] / c0,
+        "energy_change": (energy(solver.fields()) - e0) / scale,
+        "dt_min": worst["min_dt"],
+        "dt_mean": solver.time / max(solver.steps, 1),
+        "failure": ""
+        if failure is None
+        else f"{failure['reason']} at t = {failure['time']:.4g} s, step {failure['step']}",
+    }
+    return out
+
+
+def cfl_sweep(factor: float, multiples=(10, 20, 40), lo=0.1, hi=1.0, tol=0.05, device="cpu"):
+    """Largest stable CFL (bisection to ``tol``) of the dry dam break for each c0 = k v_max.
+    Stable: the run reaches its end time without tripping the health monitor."""
+    rows = []
+    for k in multiples:
+        a, b = lo, hi
+        runs = 0
+        if not run_case(dam_break(factor, k * V_DAM, cfl=a), 4, device)["stable"]:
+            rows.append({"c0_over_vmax": k, "largest_stable_cfl": float("nan"), "runs": 1})
+            continue
+        while b - a > tol:
+            mid = 0.5 * (a + b)
+            runs += 1
+            if run_case(dam_break(factor, k * V_DAM, cfl=mid), 4, device)["stable"]:
+                a = mid
+            else:
+                b = mid
+        rows.append(
+            {"c0_over_vmax": k, "largest_stable_cfl": a, "first_unstable_cfl": b, "runs": runs}
+        )
+    return rows
+
+
+def long_hydrostatic(factor: float, precision: str, steps: int, device="cpu") -> dict:
+    """A tank at rest for at least ``steps`` steps: drift of the mean pressure at mid-depth,
+    of the fluid volume sum m/rho and of the particle positions (mean and max displacement)."""
+    scene = hydrostatic(factor, precision, end_time=1.0)
+    model = build_model(scene)
+    nominal = scene.cfl * model.constants["smoothing_length"] / model.constants["sound_speed"]
+    scene.end_time = math.ceil(1.02 * steps * nominal)
+    scene.output_interval = scene.end_time
+    solver = Solver(build_model(scene), device=device)
+    solver.prepare()
+
+    period = 4.0 * 0.5 / model.constants["sound_speed"]  # the vertical acoustic mode
+
+    def snapshot(t0):
+        """Positions and fluid volume at t0, and the mid-depth pressure averaged over one
+        acoustic period from t0 (the start leaves a weakly damped sloshing)."""
+        pressures = []
+        for k in range(10):
+            solver.advance_to(t0 + k * period / 10)
+            f = solver.fields()
+            order = np.argsort(f["id"])
+            fluid = f["body"][order] == -1
+            x = f["x"][order][fluid].astype(np.float64)
+            pressures.append(float(np.mean(f["p"][order][fluid][np.abs(x[:, -1] - 0.25) < 0.05])))
+            if k == 0:
+                rho = f["rho"][order][fluid].astype(np.float64)
+                volume = float(np.sum(model.constants["particle_mass"] / rho))
+                positions = x
+        return positions, volume, float(np.mean(pressures))
+
+    x0, volume0, p0 = snapshot(1.0)  # past the start-up transient
+    start = time.perf_counter()
+    x1, volume1, p1 = snapshot(scene.end_time - period)
+    wall = time.perf_counter() - start
+    displacement = np.linalg.norm(x1 - x0, axis=1) / scene.dx
+    failure = solver.failure()
+    return {
+        "precision": precision,
+        "stable": failure is None,
+        "steps": solver.steps,
+        "t_end": solver.time,
+        "wall_s": wall,
+        "particles": model.particle_count,
+        "pressure_drift": p1 / p0 - 1.0,
+        "volume_drift": volume1 / volume0 - 1.0,
+        "mean_displacement_dx": float(displacement.mean()),
+        "max_displacement_dx": float(displacement.max()),
+        "failure": "" if failure is None else failure["reason"],
+    }
+
+
+def run_suite(names=None, size="default", out=None, device="cpu", echo=print) -> dict:
+    """Run the named cases (default: all, with the CFL sweep and the long runs)."""
+    if size not in SIZES:
+        raise SceneError(f"--size={size!r}: allowed {', '.join(SIZES)}")
+    factor = SIZES[size]
+    extra = ("cfl_sweep", "long_hydrostatic")
+    names = list(names or [*CASES, *extra])
+    for name in names:
+        if name not in CASES and name not in extra:
+            raise SceneError(f"case={name!r}: allowed {', '.join([*CASES, *extra])}")
+    result = {"size": size, "device": device, "cases": [], "cfl_sweep": [], "long_runs": []}
+    for name in names:
+        if name in CASES:
+            case = CASES[name]
+            row = {
+                "case": name,
+                "parameters": case.parameters,
+                **run_case(case.build(factor), case.checkpoints, device),
+            }
+            result["cases"].append(row)
+            echo(_case_line(row))
+        elif name == "cfl_sweep":
+            result["cfl_sweep"] = cfl_sweep(factor, device=device)
+            for row in result["cfl_sweep"]:
+                cfl = row["largest_stable_cfl"]
+                echo(f"  cfl_sweep c0 = {row['c0_over_vmax']} v_max: largest stable CFL {cfl:.3g}")
+        else:
+            steps = 100_000 if size == "default" else 2_000
+            for precision in ("float32", "float64"):
+                row = long_hydrostatic(factor, precision, steps, device)
+                result["long_runs"].append(row)
+                echo(
+                    f"  long_hydrostatic {precision}: {row['steps']} steps, pressure drift "
+                    f"{row['pressure_drift']:+.2e}, volume drift {row['volume_drift']:+.2e}, "
+                    f"displacement mean {row['mean_displacement_dx']:.3g} dx, max "
+                    f"{row['max_displacement_dx']:.3g} dx"
+                )
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "stability.json").write_text(json.dumps(result, indent=2) + "\n")
+        if result["cases"]:
+            with open(out / "stability.csv", "w", newline="") as handle:
+                writer = csv.DictWriter(handle, fieldnames=list(result["cases"][0]))
+                writer.writeheader()
+                writer.writerows(result["cases"])
+        result["files"] = [str(out / "stability.json"), str(out / "stability.csv")]
+    return result
+
+
+def _case_line(row) -> str:
+    verdict = "stable" if row["stable"] else f"UNSTABLE ({row['failure']})"
+    return (
+        f"  {row['case']:28s} {verdict}: {row['particles']} particles, {row['steps']} steps, "
+        f"max |rho/rho0-1| {row['max_density_deviation']:.3g}, max |v|/c0 "
+        f"{row['max_speed_over_c0']:.3g}, energy change {row['energy_change']:+.3g}, dt min/mean "
+        f"{row['dt_min']:.3g}/{row['dt_mean']:.3g} s"
+    )
