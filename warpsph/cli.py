@@ -1,4 +1,4 @@
-"""Command line: ``warpsph run | list | export | render | plot | study | stability``.
+"""Command line: ``warpsph run | list | export | render | plot | study | stability | bench``.
 
 Exit codes: 0 success, 1 run failure (the run went unstable), 2 usage error (bad option).
 """
@@ -227,6 +227,25 @@ def _parser() -> argparse.ArgumentParser:
     stability.add_argument(
         "--out", default="results/stability", help="folder (default results/stability)"
     )
+
+    bench = sub.add_parser(
+        "bench",
+        help="particle-steps/s of the standard cases, outputs off",
+        epilog=EPILOG,
+        description="Benchmark the standard cases (dam_break_2d: sizes = fluid particles, "
+        "default 8000 30000 120000; dam_break_3d, the column-impact geometry: sizes = total "
+        "particles, default 50000 200000) with outputs off: particles, steps, wall time "
+        "(compilation apart), particle-steps/s, ms per step by phase, bytes per particle, peak "
+        "host memory. Writes OUT/bench.json and .csv.",
+    )
+    bench.add_argument("cases", nargs="*", metavar="CASE", help="dam_break_2d, dam_break_3d")
+    bench.add_argument("--sizes", type=int, nargs="+", metavar="N", help="particle counts")
+    bench.add_argument("--steps", type=int, default=100, help="timed steps (default 100)")
+    bench.add_argument(
+        "--phase-steps", type=int, default=20, help="steps of the per-phase pass (default 20)"
+    )
+    bench.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    bench.add_argument("--out", default="results/bench", help="folder (default results/bench)")
     return parser
 
 
@@ -254,6 +273,11 @@ def main(argv=None) -> int:
 
             for path in plot(args.file, args.names, args.out):
                 print(f"wrote {path}")
+            return 0
+        if args.command == "bench":
+            from .bench import run_bench
+
+            run_bench(args.cases, args.sizes, args.steps, args.phase_steps, args.device, args.out)
             return 0
         if args.command == "stability":
             from .stability import CASES, run_suite

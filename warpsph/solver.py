@@ -217,24 +217,57 @@ class Solver:
         return w
 
     # -- the step ---------------------------------------------------------------------------
-    def _launch_step(self, src, dst):
+    def _launch_step(self, src, dst, mark=None):
+        """Launch one step; ``mark(phase)``, if given, is called after each phase (the
+        benchmark's per-phase timer: it synchronises, so never inside a graph capture)."""
         k, p, w, n = self.kernels, self.params, self.scratch, self.particle_count
         clock = self.clock
+        mark = mark or (lambda phase: None)
         wp.launch(k.advance, n, inputs=[src, w, p, clock])
+        mark("integration")
         wp.launch(k.cell_keys, n, inputs=[src, w, p])
         wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n)
         wp.launch(k.reorder, n, inputs=[src, dst, w])
         wp.launch(k.cell_ranges, n, inputs=[w, n, p.cell_count])
+        mark("grid and reorder")
         wp.launch(k.density_pass, n, inputs=[dst, w, p, clock, self.counters])
         wp.launch(k.accept_density, n, inputs=[dst, w])
+        mark("density pass")
         if k.wall_state is not None:
             wp.launch(k.wall_state, n, inputs=[dst, w, p, clock])
+            mark("wall pass")
         wp.launch(k.interaction, n, inputs=[dst, w, p, clock])
+        mark("interaction pass")
         wp.launch(k.finish, p.block_count, inputs=[dst, w, p, clock])
+        mark("integration")
         wp.launch(k.advance_clock, 1, inputs=[w, p, clock, self.counters, self.stats])
+        mark("dt reduction and clock")
         if k.sample_probes is not None:
             wp.launch(k.sample_probes, p.probe_count, inputs=[dst, w, p, clock, self.counters])
             wp.launch(k.sample_clock, 1, inputs=[p, clock, self.counters])
+            mark("probes")
+
+    def step(self, count: int, mark=None) -> None:
+        """Take ``count`` steps towards the scene's end time (replayed graphs; with ``mark``,
+        plain launches timed per phase), then wait for the device."""
+        with wp.ScopedDevice(self.device):
+            end = float(self.model.scene.end_time)
+            wp.launch(self.kernels.set_target, 1, inputs=[self.clock, self.counters, end])
+            if mark is None:
+                self._replay(count)
+            else:
+                for _ in range(count):
+                    src, dst = self.current, 1 - self.current
+                    self._launch_step(self.states[src], self.states[dst], mark)
+                    self.current = dst
+            wp.synchronize_device(self.device)
+
+    def array_bytes(self) -> int:
+        """Bytes of every device array the solver holds (two states and the scratch)."""
+        total = 0
+        for state in self.states:
+            total += sum(getattr(state, name).capacity for name in self.kernels.State.vars)
+        return total + sum(getattr(self.scratch, n).capacity for n in self.kernels.Scratch.vars)
 
     def _replay(self, count: int):
         for _ in range(count):

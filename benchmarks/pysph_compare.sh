@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# warpsph vs PySPH on the same machine, same 2D dam break (benchmarks/pysph_dam_break.py),
+# same particle counts and step counts, outputs off. PySPH goes into its own throwaway venv.
+# Usage: bash benchmarks/pysph_compare.sh [OUT_DIR] [STEPS]
+set -eu
+out=${1:-results/pysph}
+steps=${2:-200}
+here=$(cd "$(dirname "$0")" && pwd)
+venv=${PYSPH_VENV:-/tmp/pysph_venv}
+mkdir -p "$out"
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import pysph" 2>/dev/null; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q pysph
+fi
+cd "$out"
+for n in 8000 30000 120000; do
+  "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps 2 --disable-output \
+    -d "pysph_$n" > /dev/null 2>&1  # compile PySPH's generated code once
+  OMP_NUM_THREADS=1 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps "$steps" \
+    --disable-output -d "pysph_$n" | tail -n 1 | sed 's/}$/, "threads": 1}/' >> pysph.jsonl
+  OMP_NUM_THREADS=2 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps "$steps" \
+    --disable-output --openmp -d "pysph_$n" | tail -n 1 | sed 's/}$/, "threads": 2}/' >> pysph.jsonl
+done
+warpsph bench dam_break_2d --sizes 8000 30000 120000 --steps "$steps" --out .
+cat pysph.jsonl

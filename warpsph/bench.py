@@ -1,0 +1,146 @@
+"""``warpsph bench``: particle-steps per second of the standard cases, outputs off.
+
+Per case and size: particles (fluid + boundary), steps, wall time of the timed steps (replayed
+graphs, after warm-up steps; compilation and graph capture reported apart), particle-steps/s,
+fluid-particle-steps/s, ms per step split by phase (a second, shorter pass of plain launches
+with a device synchronisation after each phase), device-array bytes per particle and the peak
+host memory of the process.
+
+Cases: ``dam_break_2d`` — a water column a wide and 2a high (a = 0.05715 m) in a 4a-long tank,
+Wendland C2, h = 1.3 dx, continuity + Shepard every 30 steps, Q1 = 0.05, c0 = 20 sqrt(2 g a);
+sizes are fluid particle counts. ``dam_break_3d`` — the column-impact geometry
+(``column_impact_3d``); sizes are approximate total particle counts (dx chosen to match).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import resource
+import time
+from pathlib import Path
+
+from .scene import SceneError
+
+COLUMN = 0.05715
+CASES = ("dam_break_2d", "dam_break_3d")
+DEFAULT_SIZES = {"dam_break_2d": (8_000, 30_000, 120_000), "dam_break_3d": (50_000, 200_000)}
+
+
+def dam_break_2d(fluid_particles: int):
+    from .geometry import Box, Tank
+    from .scene import ArtificialViscosity, Fluid, Murnaghan, Scene
+
+    a = COLUMN
+    dx = a * math.sqrt(2.0 / fluid_particles)
+    water = Fluid(
+        rest_density=1000.0,
+        viscosity=0.0,
+        eos=Murnaghan(gamma=7.0, max_speed=2.0 * math.sqrt(2 * 9.81 * a)),
+        artificial_viscosity=ArtificialViscosity(q1=0.05, q2=0.0),
+    )
+    scene = Scene(dim=2, dx=dx, end_time=10.0, output_interval=10.0)
+    scene.add_fluid(water, Box((0.0, 0.0), (a, 2 * a)))
+    scene.add_walls(Tank((0.0, 0.0), (4 * a, 3 * a)))
+    return scene
+
+
+def dam_break_3d(particles: int):
+    from .scenarios import column_impact_3d
+
+    dx = 0.02 * (45_372 / particles) ** (1.0 / 3.0)  # 45 372 particles at dx = 0.02 m
+    scene = column_impact_3d.build(dx=dx, end_time=10.0)
+    scene.output_interval = 10.0
+    return scene
+
+
+def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) -> dict:
+    import warp as wp
+
+    from .model import build_model
+    from .solver import Solver
+
+    scene = dam_break_2d(size) if case == "dam_break_2d" else dam_break_3d(size)
+    model = build_model(scene)
+    solver = Solver(model, device=device)
+    compile_seconds = solver.prepare()
+    solver.step(10)  # warm-up: first evaluation, caches, clocks
+    start = time.perf_counter()
+    solver.step(steps)
+    wall = time.perf_counter() - start
+    phases: dict = {}
+    last = [time.perf_counter()]
+
+    def mark(phase):
+        wp.synchronize_device(solver.device)
+        now = time.perf_counter()
+        phases[phase] = phases.get(phase, 0.0) + now - last[0]
+        last[0] = now
+
+    wp.synchronize_device(solver.device)
+    last[0] = time.perf_counter()
+    solver.step(phase_steps, mark)
+    n = model.particle_count
+    row = {
+        "case": case,
+        "size": size,
+        "device": solver.device,
+        "dx": scene.dx,
+        "particles": n,
+        "fluid_particles": model.fluid_count,
+        "steps": steps,
+        "wall_s": wall,
+        "compile_s": compile_seconds,
+        "particle_steps_per_s": n * steps / wall,
+        "fluid_particle_steps_per_s": model.fluid_count * steps / wall,
+        "ms_per_step": 1e3 * wall / steps,
+        "device_bytes_per_particle": solver.array_bytes() / n,
+        "peak_host_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    }
+    for phase, seconds in phases.items():
+        row[f"ms_{phase.replace(' ', '_')}"] = 1e3 * seconds / phase_steps
+    return row
+
+
+def run_bench(
+    cases=None, sizes=None, steps=100, phase_steps=20, device="cpu", out=None, echo=print
+) -> list:
+    cases = list(cases or CASES)
+    for case in cases:
+        if case not in CASES:
+            raise SceneError(f"case={case!r}: allowed {', '.join(CASES)}")
+    if steps < 1 or phase_steps < 1:
+        raise SceneError(f"--steps={steps}: allowed >= 1 (and --phase-steps >= 1)")
+    rows = []
+    for case in cases:
+        for size in sizes or DEFAULT_SIZES[case]:
+            if size < 100:
+                raise SceneError(f"--sizes={size}: allowed >= 100 particles")
+            row = bench_case(case, int(size), steps, phase_steps, device)
+            rows.append(row)
+            phases = ", ".join(
+                f"{k[3:].replace('_', ' ')} {v:.3g}"
+                for k, v in row.items()
+                if k.startswith("ms_") and k != "ms_per_step"
+            )
+            echo(
+                f"{case} {row['particles']} particles ({row['fluid_particles']} fluid) on "
+                f"{row['device']}: {row['steps']} steps in {row['wall_s']:.3g} s (+"
+                f"{row['compile_s']:.1f} s compile): {row['particle_steps_per_s']:.3g} "
+                f"particle-steps/s, {row['ms_per_step']:.3g} ms/step [{phases} ms], "
+                f"{row['device_bytes_per_particle']:.0f} B/particle"
+            )
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "bench.json").write_text(json.dumps(rows, indent=2) + "\n")
+        columns = sorted(
+            {k for r in rows for k in r},
+            key=lambda k: list(rows[0]).index(k) if k in rows[0] else len(rows[0]),
+        )
+        with open(out / "bench.csv", "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=columns)
+            writer.writeheader()
+            writer.writerows(rows)
+    return rows
