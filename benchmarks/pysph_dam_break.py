@@ -5,7 +5,8 @@ Same geometry (a column a = 0.05715 m wide and 2a high in a 4a x 3a tank), spaci
 fluid particle count), kernel (Wendland C2: PySPH's WendlandQuintic), h = 1.3 dx, gamma = 7,
 c0 = 20 sqrt(2 g a), three layers of boundary particles, a fixed step equal to warpsph's
 initial one (C h / (c0 + 0)) so both codes take the same number of steps; outputs off. Prints
-one JSON line: particles (fluid + boundary), steps, wall seconds, particle-steps/s.
+one JSON line: particles (fluid + boundary), steps, wall seconds of the solve (setup and
+compilation excluded, as in warpsph bench), particle-steps/s.
 
     python pysph_dam_break.py --fluid 8000 --steps 200 [--openmp]
 """
@@ -88,8 +89,9 @@ class DamBreak(Application):
 
 if __name__ == "__main__":
     app = DamBreak()
+    app.setup()  # particles, equations, code generation and compilation (cached after a run)
     start = time.perf_counter()
-    app.run()
+    app.solve()
     wall = time.perf_counter() - start
     particles = sum(pa.get_number_of_particles() for pa in app.particles)
     steps = app.solver.count
@@ -100,7 +102,7 @@ if __name__ == "__main__":
                 "fluid": app.fluid_count,
                 "particles": particles,
                 "steps": steps,
-                "wall_s_including_setup": wall,
+                "wall_s": wall,
                 "particle_steps_per_s": particles * steps / wall,
             }
         )
