@@ -16,7 +16,7 @@ import csv
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +41,6 @@ class Case:
     build: object
     parameters: str
     checkpoints: int = 20
-    extra: dict = field(default_factory=dict)
 
 
 def _water(sound_speed, q1=0.05, q2=0.0, viscosity=1.0e-3):
