@@ -22,7 +22,10 @@ def build(
     end_time: float = 0.22,
     q1: float = 0.05,
     q2: float = 0.0,
+    tank_length: float = 6.0,
 ) -> Scene:
+    """``tank_length`` in units of a (6: the front meets the far wall after the end time; the
+    benchmark and the stability suite use 4, so that it hits the wall)."""
     a = width
     water = Fluid(
         rest_density=1000.0,
@@ -40,7 +43,7 @@ def build(
         snapshot_times=tuple(float(t) for t in snapshots if t <= end_time),
     )
     scene.add_fluid(water, Box((0.0, 0.0), (a, 2.0 * a)))
-    scene.add_walls(Tank((0.0, 0.0), (6.0 * a, 3.0 * a)), name="tank")
+    scene.add_walls(Tank((0.0, 0.0), (tank_length * a, 3.0 * a)), name="tank")
     return scene
 
 

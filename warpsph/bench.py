@@ -29,20 +29,13 @@ DEFAULT_SIZES = {"dam_break_2d": (8_000, 30_000, 120_000), "dam_break_3d": (50_0
 
 
 def dam_break_2d(fluid_particles: int):
-    from .geometry import Box, Tank
-    from .scene import ArtificialViscosity, Fluid, Murnaghan, Scene
+    """``dam_break_dry_2d`` in a 4a-long tank, inviscid, dx from the fluid particle count."""
+    from .scenarios import dam_break_dry_2d
 
-    a = COLUMN
-    dx = a * math.sqrt(2.0 / fluid_particles)
-    water = Fluid(
-        rest_density=1000.0,
-        viscosity=0.0,
-        eos=Murnaghan(gamma=7.0, max_speed=2.0 * math.sqrt(2 * 9.81 * a)),
-        artificial_viscosity=ArtificialViscosity(q1=0.05, q2=0.0),
-    )
-    scene = Scene(dim=2, dx=dx, end_time=10.0, output_interval=10.0)
-    scene.add_fluid(water, Box((0.0, 0.0), (a, 2 * a)))
-    scene.add_walls(Tank((0.0, 0.0), (4 * a, 3 * a)))
+    dx = COLUMN * math.sqrt(2.0 / fluid_particles)
+    scene = dam_break_dry_2d.build(dx=dx, end_time=10.0, tank_length=4.0)
+    scene.set("viscosity", "0")
+    scene.output_interval = 10.0
     return scene
 
 

@@ -69,6 +69,10 @@ def build_scene(
     return scene.validate()
 
 
+def _device_option(parser) -> None:
+    parser.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="warpsph",
@@ -85,7 +89,7 @@ def _parser() -> argparse.ArgumentParser:
         "its force and probe series and an XDMF sidecar; or continue a run file (--restart).",
     )
     run.add_argument("scenario", nargs="?", help="scenario name, e.g. dam_break_wet_2d")
-    run.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    _device_option(run)
     run.add_argument("--dx", type=float, help="particle spacing [m]")
     run.add_argument("--t-end", type=float, help="end time [s]")
     run.add_argument("--out", default="results", help="output folder (default ./results)")
@@ -203,7 +207,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     study.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="as for run")
     study.add_argument("--t-end", type=float, help="end time [s]")
-    study.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    _device_option(study)
     study.add_argument("--out", default="results/study", help="folder (default results/study)")
 
     stability = sub.add_parser(
@@ -223,7 +227,7 @@ def _parser() -> argparse.ArgumentParser:
     stability.add_argument(
         "--size", default="default", choices=("small", "default"), help="resolution"
     )
-    stability.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    _device_option(stability)
     stability.add_argument(
         "--out", default="results/stability", help="folder (default results/stability)"
     )
@@ -244,7 +248,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--phase-steps", type=int, default=20, help="steps of the per-phase pass (default 20)"
     )
-    bench.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    _device_option(bench)
     bench.add_argument("--out", default="results/bench", help="folder (default results/bench)")
     return parser
 

@@ -53,12 +53,16 @@ def _water(sound_speed, q1=0.05, q2=0.0, viscosity=1.0e-3):
 
 
 def dam_break(factor, sound_speed, q1=0.05, q2=0.0, viscosity=1.0e-3, shepard=30, cfl=0.25):
-    """The dry dam break (column a x 2a in a 4a x 3a tank) to t = 0.25 s (T = 4.6)."""
-    a = COLUMN
-    scene = Scene(dim=2, dx=a / (40 * factor), end_time=0.25, output_interval=0.25, cfl=cfl)
-    scene.shepard_interval = shepard
-    scene.add_fluid(_water(sound_speed, q1, q2, viscosity), Box((0.0, 0.0), (a, 2 * a)))
-    scene.add_walls(Tank((0.0, 0.0), (4 * a, 3 * a)))
+    """The dry dam break (``dam_break_dry_2d``: column a x 2a) in a 4a x 3a tank to t = 0.25 s
+    (T = 4.6), at dx = a / (40 factor), with the given c0 [m/s], Q1, Q2, mu, Shepard interval
+    and CFL."""
+    from .scenarios import dam_break_dry_2d
+
+    scene = dam_break_dry_2d.build(
+        dx=COLUMN / (40 * factor), end_time=0.25, q1=q1, q2=q2, tank_length=4.0
+    )
+    scene.set("sound_speed", str(sound_speed)).set("viscosity", str(viscosity))
+    scene.shepard_interval, scene.cfl = shepard, cfl
     return scene
 
 
