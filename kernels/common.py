@@ -13,12 +13,12 @@ from .types import params_struct, scalar_types
 def toolkit(features):
     """Device functions closed over the feature set's dimension, precision, kernel and periodicity.
 
-    The sorted grid has cells of at least the support radius 2h, x fastest. ``cell_start`` holds,
-    for every cell c, the first sorted index whose key is >= c (empty cells included), and
-    ``cell_start[cells]`` is the count of particles still in the domain, so the particles of the
-    consecutive cells c0..c1 are the contiguous range [cell_start[c0], cell_start[c1 + 1]).
-    A neighbour search therefore visits 3^(dim-1) rows of three cells, one range per row
-    (three ranges per row when the x axis is periodic).
+    The sorted grid has cells of at least the support radius 2h, x fastest, and one copy of it
+    per particle group (fluid, then walls when the scene has any; grid.py). ``cell_start`` holds,
+    for every key k = group * cells + cell, the first sorted index whose key is >= k (empty cells
+    included), so the particles of one group in the consecutive cells c0..c1 are the contiguous
+    range [cell_start[g + c0], cell_start[g + c1 + 1]). A neighbour search therefore visits, per
+    group, 3^(dim-1) rows of three cells, one range per row (three when x is periodic).
     """
     dim = features.dim
     real, vec = scalar_types(dim, features.precision)
@@ -27,6 +27,7 @@ def toolkit(features):
     shape, shape_derivative = make_smoothing(features.kernel, real)
     rows = 3 ** (dim - 1)
     segments = 3 if periodic[0] else 1
+    groups = 2 if features.walls else 1
     gamma_is_seven = features.gamma_is_seven
 
     @wp.func
@@ -59,9 +60,15 @@ def toolkit(features):
 
     @wp.func
     def neighbour_range(
-        c: wp.vec3i, row: int, segment: int, p: Params, cell_start: wp.array(dtype=wp.int32)
+        c: wp.vec3i,
+        row: int,
+        segment: int,
+        group: int,
+        p: Params,
+        cell_start: wp.array(dtype=wp.int32),
     ) -> wp.vec2i:
-        """Sorted index range [lo, hi) of one row segment of the cells around cell c."""
+        """Sorted index range [lo, hi) of one group's particles (FLUID_GROUP, WALL_GROUP) in one
+        row segment of the cells around cell c."""
         oy = row % 3 - 1
         oz = row / 3 - 1
         if wp.static(dim == 2):
@@ -70,7 +77,7 @@ def toolkit(features):
         cz = wrap_axis(c[2] + oz, p.cell_counts[2], pz)
         if cy < 0 or cz < 0:
             return wp.vec2i(0, 0)
-        base = p.cell_counts[0] * (cy + p.cell_counts[1] * cz)
+        base = group * p.cell_count + p.cell_counts[0] * (cy + p.cell_counts[1] * cz)
         if wp.static(px != 0):
             cx = wrap_axis(c[0] + segment - 1, p.cell_counts[0], 1)
             return wp.vec2i(cell_start[base + cx], cell_start[base + cx + 1])
@@ -114,8 +121,10 @@ def toolkit(features):
 
     @wp.func
     def sound_speed(rho: real, p: Params) -> real:
-        """Local sound speed c = c0 (rho/rho0)^((gamma-1)/2)."""
+        """Local sound speed c = c0 (rho/rho0)^((gamma-1)/2); gamma = 7 is multiplied out."""
         ratio = wp.max(rho / p.rest_density, real(1.0e-3))
+        if wp.static(gamma_is_seven):
+            return p.sound_speed * ratio * ratio * ratio
         return p.sound_speed * wp.pow(ratio, real(0.5) * (p.eos_gamma - real(1.0)))
 
     @wp.func
@@ -137,6 +146,7 @@ def toolkit(features):
         Params=Params,
         rows=rows,
         segments=segments,
+        groups=groups,
         cell_coords=cell_coords,
         cell_index=cell_index,
         neighbour_range=neighbour_range,

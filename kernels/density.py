@@ -50,21 +50,22 @@ def make_density_kernels(features):
         mass_sum = real(0.0)
         volume_sum = real(0.0)
         divergence = real(0.0)
-        for row in range(wp.static(tk.rows)):
-            for segment in range(wp.static(tk.segments)):
-                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
-                for j in range(span[0], span[1]):
-                    d = tk.pair_vector(xi, s.x[j], p)
-                    r = wp.length(d)
-                    if r < p.support_radius:
-                        if wp.static(mode != "summation"):
-                            divergence += (p.particle_mass / s.rho[j]) * wp.dot(
-                                vi - s.v[j], tk.kernel_gradient(d, r, p)
-                            )
-                        wij = tk.kernel_value(r, p)
-                        mass_sum += p.particle_mass * wij
-                        if wp.static(mode != "summation"):
-                            volume_sum += p.particle_mass / s.rho[j] * wij
+        for group in range(wp.static(tk.groups)):
+            for row in range(wp.static(tk.rows)):
+                for segment in range(wp.static(tk.segments)):
+                    span = tk.neighbour_range(c, row, segment, group, p, w.cell_start)
+                    for j in range(span[0], span[1]):
+                        d = tk.pair_vector(xi, s.x[j], p)
+                        r = wp.length(d)
+                        if r < p.support_radius:
+                            if wp.static(mode != "summation"):
+                                divergence += (p.particle_mass / s.rho[j]) * wp.dot(
+                                    vi - s.v[j], tk.kernel_gradient(d, r, p)
+                                )
+                            wij = tk.kernel_value(r, p)
+                            mass_sum += p.particle_mass * wij
+                            if wp.static(mode != "summation"):
+                                volume_sum += p.particle_mass / s.rho[j] * wij
         if wp.static(mode == "summation"):
             w.rho_new[i] = mass_sum
         else:

@@ -1,9 +1,16 @@
-"""Sorted cell grid: cell keys, radix sort (done by the caller), reorder into cell order, ranges."""
+"""Sorted cell grid: cell keys, radix sort (done by the caller), reorder into cell order, ranges.
+
+Fluid and wall particles are keyed apart: key = cell for fluid, cells + cell for walls (when the
+scene has walls), and 2 cells (or cells) for particles that left the domain. After the sort the
+fluid particles of consecutive cells form one contiguous range and the wall particles another,
+so a pass that needs only fluid neighbours (the wall pass, probes, structure forces) never visits
+wall particles, and no pair loop reads a neighbour's body to tell the two apart.
+"""
 
 import warp as wp
 
 from .common import toolkit
-from .types import LOST, scratch_struct, state_struct
+from .types import FLUID, LOST, scratch_struct, state_struct
 
 
 def make_grid_kernels(features):
@@ -12,6 +19,7 @@ def make_grid_kernels(features):
     Scratch = scratch_struct(features)
     Params = tk.Params
     dim = tk.dim
+    walls = features.walls
 
     @wp.func
     def inside(x: tk.vec, p: Params) -> bool:
@@ -24,7 +32,7 @@ def make_grid_kernels(features):
 
     @wp.kernel(module="unique", enable_backward=False)
     def cell_keys(s: State, w: Scratch, p: Params):
-        """Key each particle by its cell; particles outside the domain become LOST (key = cells)."""
+        """Key each particle by its group and cell; particles outside the domain become LOST."""
         i = wp.tid()
         w.sort_index[i] = i
         b = s.body[i]
@@ -32,9 +40,13 @@ def make_grid_kernels(features):
             s.body[i] = LOST
             b = LOST
         if b == LOST:
-            w.sort_keys[i] = p.cell_count
+            w.sort_keys[i] = p.key_count
         else:
-            w.sort_keys[i] = tk.cell_index(tk.cell_coords(s.x[i], p), p)
+            key = tk.cell_index(tk.cell_coords(s.x[i], p), p)
+            if wp.static(walls):
+                if b != FLUID:
+                    key += p.cell_count
+            w.sort_keys[i] = key
 
     @wp.kernel(module="unique", enable_backward=False)
     def reorder(src: State, dst: State, w: Scratch):
@@ -49,8 +61,9 @@ def make_grid_kernels(features):
         dst.id[i] = src.id[j]
 
     @wp.kernel(module="unique", enable_backward=False)
-    def cell_ranges(w: Scratch, particle_count: int, cell_count: int):
-        """cell_start[c] = first sorted index with key >= c, for every c in [0, cells]."""
+    def cell_ranges(w: Scratch, particle_count: int, key_count: int):
+        """cell_start[k] = first sorted index with key >= k, for every k in [0, keys]: one thread
+        per particle fills the keys since its predecessor's (linear work: the CPU's choice)."""
         i = wp.tid()
         key = w.sort_keys[i]
         previous = int(-1)
@@ -59,7 +72,22 @@ def make_grid_kernels(features):
         for c in range(previous + 1, key + 1):
             w.cell_start[c] = i
         if i == particle_count - 1:
-            for c in range(key + 1, cell_count + 1):
+            for c in range(key + 1, key_count + 1):
                 w.cell_start[c] = particle_count
 
-    return cell_keys, reorder, cell_ranges
+    @wp.kernel(module="unique", enable_backward=False)
+    def cell_ranges_search(w: Scratch, particle_count: int):
+        """The same table with one thread per key, each a binary search of the sorted keys:
+        no thread fills a long run of empty cells alone (the GPU's choice)."""
+        k = wp.tid()
+        lo = int(0)
+        hi = particle_count
+        while lo < hi:
+            middle = (lo + hi) / 2
+            if w.sort_keys[middle] < k:
+                lo = middle + 1
+            else:
+                hi = middle
+        w.cell_start[k] = lo
+
+    return cell_keys, reorder, cell_ranges, cell_ranges_search

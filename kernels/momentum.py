@@ -19,7 +19,7 @@ on the fluid, term by term.
 import warp as wp
 
 from .common import toolkit
-from .types import FLUID, LOST, TARGET, TIME, scratch_struct, state_struct
+from .types import FLUID, LOST, TARGET, TIME, WALL_GROUP, scratch_struct, state_struct
 
 
 def make_interaction_kernel(features):
@@ -64,49 +64,52 @@ def make_interaction_kernel(features):
         gap = p.support_radius
         h = p.smoothing_length
         c = tk.cell_coords(xi, p)
-        for row in range(wp.static(tk.rows)):
-            for segment in range(wp.static(tk.segments)):
-                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
-                for j in range(span[0], span[1]):
-                    j_is_wall = s.body[j] != FLUID
-                    if j == i or (is_wall and j_is_wall):
-                        continue
-                    d = tk.pair_vector(xi, s.x[j], p)
-                    r2 = wp.dot(d, d)
-                    if r2 >= p.support_radius * p.support_radius:
-                        continue
-                    r = wp.sqrt(r2)
-                    if wp.static(walls):
-                        if j_is_wall:
-                            gap = wp.min(gap, r)
-                    grad = tk.kernel_gradient(d, r, p)
-                    rho_j = s.rho[j]
-                    vj = s.v[j]
-                    vij = vi - vj
-                    coefficient = pi_over_rho2 + tk.pressure(rho_j, p) / (rho_j * rho_j)
-                    if wp.static(artificial):
-                        approach = wp.dot(vij, d)
-                        if approach < real(0.0):
-                            mu = h * approach / (r2 + p.regulariser)
-                            c_mean = real(0.5) * (c_i + tk.sound_speed(rho_j, p))
-                            rho_mean = real(0.5) * (rho_i + rho_j)
-                            coefficient += (
-                                -p.av_linear * c_mean * mu + p.av_quadratic * mu * mu
-                            ) / rho_mean
-                            mu_max = wp.max(mu_max, -mu)
-                    acc -= grad * (p.particle_mass * coefficient)
-                    if wp.static(viscous):
-                        vj_visc = vj
-                        if j_is_wall:
-                            vj_visc = w.v_wall[j]
-                        factor = (
-                            p.particle_mass
-                            * real(2.0)
-                            * p.dynamic_viscosity
-                            * wp.dot(d, grad)
-                            / (rho_i * rho_j * (r2 + p.regulariser))
-                        )
-                        acc += (vi_visc - vj_visc) * factor
+        for group in range(wp.static(tk.groups)):
+            j_is_wall = group == WALL_GROUP
+            if is_wall and j_is_wall:
+                continue  # a structure feels the fluid only
+            for row in range(wp.static(tk.rows)):
+                for segment in range(wp.static(tk.segments)):
+                    span = tk.neighbour_range(c, row, segment, group, p, w.cell_start)
+                    for j in range(span[0], span[1]):
+                        if j == i:
+                            continue
+                        d = tk.pair_vector(xi, s.x[j], p)
+                        r2 = wp.dot(d, d)
+                        if r2 >= p.support_radius * p.support_radius:
+                            continue
+                        r = wp.sqrt(r2)
+                        if wp.static(walls):
+                            if j_is_wall:
+                                gap = wp.min(gap, r)
+                        grad = tk.kernel_gradient(d, r, p)
+                        rho_j = s.rho[j]
+                        vj = s.v[j]
+                        vij = vi - vj
+                        coefficient = pi_over_rho2 + tk.pressure(rho_j, p) / (rho_j * rho_j)
+                        if wp.static(artificial):
+                            approach = wp.dot(vij, d)
+                            if approach < real(0.0):
+                                mu = h * approach / (r2 + p.regulariser)
+                                c_mean = real(0.5) * (c_i + tk.sound_speed(rho_j, p))
+                                rho_mean = real(0.5) * (rho_i + rho_j)
+                                coefficient += (
+                                    -p.av_linear * c_mean * mu + p.av_quadratic * mu * mu
+                                ) / rho_mean
+                                mu_max = wp.max(mu_max, -mu)
+                        acc -= grad * (p.particle_mass * coefficient)
+                        if wp.static(viscous):
+                            vj_visc = vj
+                            if j_is_wall:
+                                vj_visc = w.v_wall[j]
+                            factor = (
+                                p.particle_mass
+                                * real(2.0)
+                                * p.dynamic_viscosity
+                                * wp.dot(d, grad)
+                                / (rho_i * rho_j * (r2 + p.regulariser))
+                            )
+                            acc += (vi_visc - vj_visc) * factor
         if is_wall:
             if wp.static(forces):
                 w.force[i] = acc * p.particle_mass

@@ -14,7 +14,7 @@ import warp as wp
 
 from .common import toolkit
 from .types import (
-    FLUID,
+    FLUID_GROUP,
     NEXT_SAMPLE,
     PROBE_GAUGE,
     PROBE_PRESSURE,
@@ -43,15 +43,14 @@ def make_probe_kernels(features):
         velocity = vec()
         for row in range(wp.static(tk.rows)):
             for segment in range(wp.static(tk.segments)):
-                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
+                span = tk.neighbour_range(c, row, segment, FLUID_GROUP, p, w.cell_start)
                 for j in range(span[0], span[1]):
-                    if s.body[j] == FLUID:
-                        r = wp.length(tk.pair_vector(point, s.x[j], p))
-                        if r < p.support_radius:
-                            vw = p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
-                            weight += vw
-                            pressure += vw * tk.pressure(s.rho[j], p)
-                            velocity += s.v[j] * vw
+                    r = wp.length(tk.pair_vector(point, s.x[j], p))
+                    if r < p.support_radius:
+                        vw = p.particle_mass / s.rho[j] * tk.kernel_value(r, p)
+                        weight += vw
+                        pressure += vw * tk.pressure(s.rho[j], p)
+                        velocity += s.v[j] * vw
         return weight, pressure, velocity
 
     @wp.kernel(module="unique", enable_backward=False)

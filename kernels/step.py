@@ -23,6 +23,7 @@ class StepKernels:
     cell_keys: object
     reorder: object
     cell_ranges: object
+    cell_ranges_search: object
     density_pass: object
     accept_density: object
     wall_state: object | None
@@ -40,6 +41,7 @@ class StepKernels:
             self.cell_keys,
             self.reorder,
             self.cell_ranges,
+            self.cell_ranges_search,
             self.density_pass,
             self.accept_density,
             self.wall_state,
@@ -55,7 +57,7 @@ class StepKernels:
 
 @functools.cache
 def step_kernels(features) -> StepKernels:
-    cell_keys, reorder, cell_ranges = make_grid_kernels(features)
+    cell_keys, reorder, cell_ranges, cell_ranges_search = make_grid_kernels(features)
     density_pass, accept_density = make_density_kernels(features)
     wall_state = make_wall_kernel(features) if features.walls else None
     advance, finish, advance_clock, set_target = make_integration_kernels(features)
@@ -70,6 +72,7 @@ def step_kernels(features) -> StepKernels:
         cell_keys=cell_keys,
         reorder=reorder,
         cell_ranges=cell_ranges,
+        cell_ranges_search=cell_ranges_search,
         density_pass=density_pass,
         accept_density=accept_density,
         wall_state=wall_state,

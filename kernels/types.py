@@ -9,6 +9,9 @@ FLUID = wp.constant(-1)
 """``body`` value of a fluid particle; walls and structures carry their body index (>= 0)."""
 LOST = wp.constant(-2)
 """``body`` value of a particle that left the domain box: flagged, counted and excluded."""
+FLUID_GROUP = wp.constant(0)
+WALL_GROUP = wp.constant(1)
+"""Particle groups of the sorted grid (``neighbour_range``): fluid, and walls and structures."""
 
 # slots of the float64 clock array
 TIME = wp.constant(0)
@@ -97,6 +100,7 @@ def params_struct(dim: int, precision: str):
             "inv_cell_size": vec,  # [1/m], per axis (periodic axes tile their length exactly)
             "cell_counts": wp.vec3i,  # cells per axis (1 on unused axes)
             "cell_count": int,  # total cells
+            "key_count": int,  # cells x particle groups (fluid, walls): the key of a lost particle
             "cfl": real,  # C [-]
             "dt_viscous": wp.float64,  # 0.125 h^2 / nu [s] (inf when inviscid)
             "shepard_interval": int,  # N: Shepard re-initialisation every N steps
@@ -145,7 +149,7 @@ def scratch_struct(features):
     fields = {
         "sort_keys": wp.array(dtype=wp.int32),  # 2N (radix sort storage)
         "sort_index": wp.array(dtype=wp.int32),  # 2N
-        "cell_start": wp.array(dtype=wp.int32),  # cells + 1
+        "cell_start": wp.array(dtype=wp.int32),  # keys + 1
         "dt_local": wp.array(dtype=real),  # per-particle stable step without C [s]
         "block_min_dt": wp.array(dtype=real),
         "block_max_speed": wp.array(dtype=real),

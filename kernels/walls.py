@@ -15,7 +15,7 @@ between motion changes.
 import warp as wp
 
 from .common import toolkit
-from .types import FLUID, LOST, TARGET, TIME, scratch_struct, state_struct
+from .types import FLUID, FLUID_GROUP, LOST, TARGET, TIME, scratch_struct, state_struct
 
 
 def make_wall_kernel(features):
@@ -43,20 +43,19 @@ def make_wall_kernel(features):
         velocity_sum = vec()
         for row in range(wp.static(tk.rows)):
             for segment in range(wp.static(tk.segments)):
-                span = tk.neighbour_range(c, row, segment, p, w.cell_start)
+                span = tk.neighbour_range(c, row, segment, FLUID_GROUP, p, w.cell_start)
                 for j in range(span[0], span[1]):
-                    if s.body[j] == FLUID:
-                        d = tk.pair_vector(xi, s.x[j], p)
-                        r = wp.length(d)
-                        if r < p.support_radius:
-                            wij = tk.kernel_value(r, p)
-                            rho_j = s.rho[j]
-                            weight += wij
-                            pressure_sum += tk.pressure(rho_j, p) * wij
-                            if wp.static(gravity):
-                                moment += d * (rho_j * wij)
-                            if wp.static(viscous):
-                                velocity_sum += s.v[j] * wij
+                    d = tk.pair_vector(xi, s.x[j], p)
+                    r = wp.length(d)
+                    if r < p.support_radius:
+                        wij = tk.kernel_value(r, p)
+                        rho_j = s.rho[j]
+                        weight += wij
+                        pressure_sum += tk.pressure(rho_j, p) * wij
+                        if wp.static(gravity):
+                            moment += d * (rho_j * wij)
+                        if wp.static(viscous):
+                            velocity_sum += s.v[j] * wij
         if weight > real(0.0):
             wall_pressure = pressure_sum / weight
             if wp.static(gravity):

@@ -182,7 +182,13 @@ def build_model(scene: Scene) -> Model:
             require(n >= 3, "periodic", periodic, f"axis {k} at least 3 support radii long (6h)")
         counts.append(max(n, 1))
     cells = (*counts, *([1] * (3 - dim)))
-    require(math.prod(cells) <= 2**31 - 2, "domain", scene.domain, "fewer than 2^31 grid cells")
+    groups = 2 if len(wall_pts) > 0 else 1  # fluid and wall particles sort apart (grid.py)
+    require(
+        groups * math.prod(cells) <= 2**31 - 2,
+        "domain",
+        scene.domain,
+        f"fewer than 2^31 / {groups} grid cells",
+    )
 
     force_bodies = [b.name for b in scene.bodies if b.record_force]
     body_origins = np.zeros((len(scene.bodies), dim))
@@ -217,6 +223,7 @@ def build_model(scene: Scene) -> Model:
         "inv_cell_size": np.array([counts[k] / size[k] for k in range(dim)]),
         "cell_counts": cells,
         "cell_count": math.prod(cells),
+        "key_count": groups * math.prod(cells),
         "cfl": scene.cfl,
         "dt_viscous": dt_viscous,
         "shepard_interval": max(scene.shepard_interval, 1),
@@ -238,7 +245,7 @@ def build_model(scene: Scene) -> Model:
         shepard_reinit=scene.density == "continuity" and scene.shepard_interval > 0,
         artificial_viscosity=fluid.artificial_viscosity.active,
         physical_viscosity=viscosity > 0.0,
-        walls=len(wall_pts) > 0,
+        walls=groups == 2,
         moving_walls=any(b.motion is not None for b in scene.bodies),
         force_bodies=len(force_bodies) > 0,
         periodic=tuple(bool(p) for p in periodic) + (False,) * (3 - dim),

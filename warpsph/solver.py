@@ -108,6 +108,7 @@ class Solver:
             self.clock = wp.array(clock, dtype=wp.float64)
             self.counters = wp.array(counters, dtype=wp.int32)
             self.stats = wp.zeros(STAT_COUNT, dtype=wp.float64)
+        self.key_bits = max(int(self.params.key_count).bit_length(), 1)  # radix sort passes
         self.current = 0  # index of the state holding the latest step
         self.graphs = [None, None]
         self.compile_seconds = 0.0
@@ -172,7 +173,7 @@ class Solver:
         sizes = {
             "sort_keys": 2 * n,
             "sort_index": 2 * n,
-            "cell_start": m.constants["cell_count"] + 1,
+            "cell_start": m.constants["key_count"] + 1,
             "block_force": p.block_count * forces,
             "block_torque": p.block_count * forces,
             "series_time": SERIES_CAPACITY,
@@ -226,9 +227,12 @@ class Solver:
         wp.launch(k.advance, n, inputs=[src, w, p, clock])
         mark("integration")
         wp.launch(k.cell_keys, n, inputs=[src, w, p])
-        wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n)
+        wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n, end_bit=self.key_bits)
         wp.launch(k.reorder, n, inputs=[src, dst, w])
-        wp.launch(k.cell_ranges, n, inputs=[w, n, p.cell_count])
+        if self.device == "cpu":
+            wp.launch(k.cell_ranges, n, inputs=[w, n, p.key_count])
+        else:
+            wp.launch(k.cell_ranges_search, p.key_count + 1, inputs=[w, n])
         mark("grid and reorder")
         wp.launch(k.density_pass, n, inputs=[dst, w, p, clock, self.counters])
         wp.launch(k.accept_density, n, inputs=[dst, w])
@@ -285,7 +289,9 @@ class Solver:
             for module in self.kernels.modules():
                 module.load(self.device)
             w = self.scratch
-            wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, self.particle_count)
+            wp.utils.radix_sort_pairs(
+                w.sort_keys, w.sort_index, self.particle_count, end_bit=self.key_bits
+            )
             if self.use_graph:
                 for src in (0, 1):
                     with wp.ScopedCapture(device=self.device) as capture:
