@@ -9,9 +9,11 @@ Updating rho with the half-step velocity makes the acoustic sub-system a leapfro
 omega dt < 2); updating v and rho from the same evaluation would be an explicit Euler scheme for
 sound waves, which grows without bound.
 dt^{n+1} = min(C min_i dt_i, dt_viscous, t_target - t^{n+1}); it lives in a device array, so a
-captured graph stays valid while it changes, and output times are hit exactly. Reductions are
-blocked (one thread per fixed block, then one thread over the blocks): no float atomics, the
-same order every run.
+captured graph stays valid while it changes, and output times are hit exactly. Reductions run
+in fixed slots: slot b of ``finish`` takes particles b, b + B, b + 2B, ... (B slots: 1 on the
+CPU, one per 256 particles on a GPU, so neighbouring threads read neighbouring particles), a GPU
+then folds the B slots into ``fold_count`` the same way, and one thread reduces those: no float
+atomics, the same order every run.
 """
 
 import warp as wp
@@ -113,13 +115,11 @@ def make_integration_kernels(features):
 
     @wp.kernel(module="unique", enable_backward=False)
     def finish(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
-        """Second half kick; per-block minimum step, maxima, counts and structure forces."""
+        """Second half kick; per-slot minimum step, maxima, counts and structure forces."""
         block = wp.tid()
         if clock[TIME] >= clock[TARGET]:
             return
         dt = real(clock[DT])
-        first = block * p.block_size
-        last = wp.min(first + p.block_size, s.x.shape[0])
         min_dt = real(1.0e30)
         max_speed = real(0.0)
         max_deviation = real(0.0)
@@ -132,7 +132,7 @@ def make_integration_kernels(features):
             for f in range(p.force_body_count):
                 w.block_force[block * p.force_body_count + f] = vec()
                 w.block_torque[block * p.force_body_count + f] = moment()
-        for i in range(first, last):
+        for i in range(block, s.x.shape[0], p.block_count):
             b = s.body[i]
             if b == LOST:
                 lost += 1
@@ -179,6 +179,64 @@ def make_integration_kernels(features):
         w.block_gap_index[block] = gap_index
 
     @wp.func
+    def reduce_slots(w: Scratch, first: int, count: int, stride: int):
+        """Slots first, first + stride, ... < count combined: min step, max speed, max density
+        deviation, its (or the first non-finite) particle, non-finite and lost counts, min wall
+        gap and its particle."""
+        min_dt = real(1.0e30)
+        max_speed = real(0.0)
+        max_deviation = real(0.0)
+        nonfinite = int(0)
+        lost = int(0)
+        worst = int(-1)
+        first_nonfinite = int(-1)
+        min_gap = real(1.0e30)
+        gap_index = int(-1)
+        for k in range(first, count, stride):
+            min_dt = wp.min(min_dt, w.block_min_dt[k])
+            max_speed = wp.max(max_speed, w.block_max_speed[k])
+            if w.block_max_density_deviation[k] > max_deviation:
+                worst = w.block_worst_index[k]
+            max_deviation = wp.max(max_deviation, w.block_max_density_deviation[k])
+            if w.block_nonfinite[k] > 0 and first_nonfinite < 0:
+                first_nonfinite = w.block_worst_index[k]
+            nonfinite += w.block_nonfinite[k]
+            lost += w.block_lost[k]
+            if w.block_min_gap[k] < min_gap:
+                min_gap = w.block_min_gap[k]
+                gap_index = w.block_gap_index[k]
+        if nonfinite > 0:
+            worst = first_nonfinite
+        return min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def fold(w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
+        """GPU only: slot t (< fold_count) takes over slots t, t + fold_count, ... in place."""
+        t = wp.tid()
+        if clock[TIME] >= clock[TARGET]:
+            return
+        min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index = reduce_slots(
+            w, t, p.block_count, p.fold_count
+        )
+        if wp.static(forces):
+            for f in range(p.force_body_count):
+                total = vec()
+                turning = moment()
+                for k in range(t, p.block_count, p.fold_count):
+                    total = total + w.block_force[k * p.force_body_count + f]
+                    turning = turning + w.block_torque[k * p.force_body_count + f]
+                w.block_force[t * p.force_body_count + f] = total
+                w.block_torque[t * p.force_body_count + f] = turning
+        w.block_min_dt[t] = min_dt
+        w.block_max_speed[t] = max_speed
+        w.block_max_density_deviation[t] = max_deviation
+        w.block_nonfinite[t] = nonfinite
+        w.block_lost[t] = lost
+        w.block_worst_index[t] = worst
+        w.block_min_gap[t] = min_gap
+        w.block_gap_index[t] = gap_index
+
+    @wp.func
     def choose_step(clock: wp.array(dtype=wp.float64), counters: wp.array(dtype=wp.int32)):
         remaining = clock[TARGET] - clock[TIME]
         stable = clock[DT_STABLE]
@@ -209,28 +267,10 @@ def make_integration_kernels(features):
             t_new = target
         if dt > wp.float64(0.0):
             counters[STEP] = counters[STEP] + 1
-        min_dt = real(1.0e30)
-        max_speed = real(0.0)
-        max_deviation = real(0.0)
-        nonfinite = int(0)
-        lost = int(0)
-        worst = int(-1)
-        first_nonfinite = int(-1)
-        min_gap = real(1.0e30)
-        gap_index = int(-1)
-        for k in range(p.block_count):
-            min_dt = wp.min(min_dt, w.block_min_dt[k])
-            max_speed = wp.max(max_speed, w.block_max_speed[k])
-            if w.block_max_density_deviation[k] > max_deviation:
-                worst = w.block_worst_index[k]
-            max_deviation = wp.max(max_deviation, w.block_max_density_deviation[k])
-            if w.block_nonfinite[k] > 0 and first_nonfinite < 0:
-                first_nonfinite = w.block_worst_index[k]
-            nonfinite += w.block_nonfinite[k]
-            lost += w.block_lost[k]
-            if w.block_min_gap[k] < min_gap:
-                min_gap = w.block_min_gap[k]
-                gap_index = w.block_gap_index[k]
+        slots = wp.min(p.block_count, p.fold_count)
+        min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index = reduce_slots(
+            w, 0, slots, 1
+        )
         if wp.static(forces):
             row = counters[SERIES_ROWS]
             if row < p.series_capacity:
@@ -239,7 +279,7 @@ def make_integration_kernels(features):
                 for f in range(p.force_body_count):
                     total = vec()
                     turning = moment()
-                    for k in range(p.block_count):
+                    for k in range(slots):
                         total = total + w.block_force[k * p.force_body_count + f]
                         turning = turning + w.block_torque[k * p.force_body_count + f]
                     column = (row * p.force_body_count + f) * width
@@ -267,7 +307,7 @@ def make_integration_kernels(features):
         value = wp.float64(0.0)
         if nonfinite > 0:
             reason = HALT_NONFINITE
-            index = first_nonfinite
+            index = worst
             value = wp.float64(nonfinite)
         elif max_deviation > p.monitor_density_deviation:
             reason = HALT_DENSITY
@@ -298,4 +338,4 @@ def make_integration_kernels(features):
         clock[TARGET] = target
         choose_step(clock, counters)
 
-    return advance, finish, advance_clock, set_target
+    return advance, finish, fold, advance_clock, set_target

@@ -29,6 +29,7 @@ class StepKernels:
     wall_state: object | None
     interaction: object
     finish: object
+    fold: object
     advance_clock: object
     set_target: object
     sample_probes: object | None
@@ -47,6 +48,7 @@ class StepKernels:
             self.wall_state,
             self.interaction,
             self.finish,
+            self.fold,
             self.advance_clock,
             self.set_target,
             self.sample_probes,
@@ -60,7 +62,7 @@ def step_kernels(features) -> StepKernels:
     cell_keys, reorder, cell_ranges, cell_ranges_search = make_grid_kernels(features)
     density_pass, accept_density = make_density_kernels(features)
     wall_state = make_wall_kernel(features) if features.walls else None
-    advance, finish, advance_clock, set_target = make_integration_kernels(features)
+    advance, finish, fold, advance_clock, set_target = make_integration_kernels(features)
     sample_probes = sample_clock = None
     if features.probes:
         sample_probes, sample_clock = make_probe_kernels(features)
@@ -78,6 +80,7 @@ def step_kernels(features) -> StepKernels:
         wall_state=wall_state,
         interaction=make_interaction_kernel(features),
         finish=finish,
+        fold=fold,
         advance_clock=advance_clock,
         set_target=set_target,
         sample_probes=sample_probes,

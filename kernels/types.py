@@ -104,8 +104,8 @@ def params_struct(dim: int, precision: str):
             "cfl": real,  # C [-]
             "dt_viscous": wp.float64,  # 0.125 h^2 / nu [s] (inf when inviscid)
             "shepard_interval": int,  # N: Shepard re-initialisation every N steps
-            "block_size": int,  # particles per block of the deterministic reductions
-            "block_count": int,
+            "block_count": int,  # reduction slots of ``finish`` (slot b: particles b, b + B, ...)
+            "fold_count": int,  # slots left after the GPU's fold (integrate.py)
             "force_body_count": int,
             "series_capacity": int,
             "probe_count": int,  # probe threads (points and gauges)

@@ -54,6 +54,9 @@ HALT_REASONS = {
 }
 """Names of the health monitor's halt reasons (counters[HALTED])."""
 
+FOLD_SLOTS = 256
+"""Reduction slots a GPU folds ``finish``'s slots into before the one-thread clock kernel."""
+
 SERIES_CAPACITY = 4096
 """Steps between two host reads at most (rows of the on-device force series buffer)."""
 
@@ -79,11 +82,19 @@ class Solver:
     (same kernels, same order: for verification)."""
 
     def __init__(
-        self, model: Model, device: str = "cpu", use_graph: bool = True, restart: dict | None = None
+        self,
+        model: Model,
+        device: str = "cpu",
+        use_graph: bool = True,
+        restart: dict | None = None,
+        reduction_slots: tuple[int, int] | None = None,
     ):
         """``restart``: a frame as written by the recorder (arrays in the solver's order, with
         ``a``, and the attributes ``time``, ``step``, ``dt_stable``): the run continues from it
-        exactly as it would have without the interruption."""
+        exactly as it would have without the interruption. ``reduction_slots`` = (slots, fold
+        slots) overrides the device's choice (1 slot on the CPU; n/256 folded into 256 on a GPU):
+        for verification, as ``use_graph``."""
+        self.reduction_slots = reduction_slots
         self.model = model
         self.device = resolve_device(device)
         self.use_graph = use_graph
@@ -126,9 +137,10 @@ class Solver:
                 p.cell_counts = wp.vec3i(*value)
             else:
                 setattr(p, name, value)
-        block = n if self.device == "cpu" else 256
-        p.block_size = max(block, 1)
-        p.block_count = math.ceil(n / p.block_size)
+        p.block_count = 1 if self.device == "cpu" else max(math.ceil(n / 256), 1)
+        p.fold_count = FOLD_SLOTS
+        if self.reduction_slots is not None:
+            p.block_count, p.fold_count = self.reduction_slots
         p.series_capacity = SERIES_CAPACITY
         return p
 
@@ -243,6 +255,8 @@ class Solver:
         wp.launch(k.interaction, n, inputs=[dst, w, p, clock])
         mark("interaction pass")
         wp.launch(k.finish, p.block_count, inputs=[dst, w, p, clock])
+        if p.block_count > p.fold_count:
+            wp.launch(k.fold, p.fold_count, inputs=[w, p, clock])
         mark("integration")
         wp.launch(k.advance_clock, 1, inputs=[w, p, clock, self.counters, self.stats])
         mark("dt reduction and clock")
