@@ -24,7 +24,7 @@ def toolkit(features):
     real, vec = scalar_types(dim, features.precision)
     Params = params_struct(dim, features.precision)
     periodic = tuple(features.periodic[:dim])
-    shape, shape_derivative = make_smoothing(features.kernel, real)
+    shape, gradient_shape = make_smoothing(features.kernel, real)
     rows = 3 ** (dim - 1)
     segments = 3 if periodic[0] else 1
     groups = 2 if features.walls else 1
@@ -129,15 +129,12 @@ def toolkit(features):
 
     @wp.func
     def kernel_value(r: real, p: Params) -> real:
-        return p.kernel_norm * shape(r / p.smoothing_length)
+        return p.kernel_norm * shape(r * p.inverse_smoothing_length)
 
     @wp.func
     def kernel_gradient(d: vec, r: real, p: Params) -> vec:
-        """grad_i W(x_ij) = dW/dr x_ij / r (zero at r = 0)."""
-        if r <= real(0.0):
-            return d * real(0.0)
-        dwdr = p.kernel_norm * shape_derivative(r / p.smoothing_length) / p.smoothing_length
-        return d * (dwdr / r)
+        """grad_i W(x_ij) = dW/dr x_ij / r = x_ij kernel_norm / h^2 (dW/dq / q) (zero at r = 0)."""
+        return d * (p.gradient_norm * gradient_shape(r * p.inverse_smoothing_length))
 
     return SimpleNamespace(
         dim=dim,

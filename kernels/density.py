@@ -47,7 +47,8 @@ def make_density_kernels(features):
         xi = s.x[i]
         vi = s.v[i]
         c = tk.cell_coords(xi, p)
-        mass_sum = real(0.0)
+        support2 = p.support_radius * p.support_radius
+        mass_sum = real(0.0)  # sums without the common mass m
         volume_sum = real(0.0)
         divergence = real(0.0)
         for group in range(wp.static(tk.groups)):
@@ -56,23 +57,23 @@ def make_density_kernels(features):
                     span = tk.neighbour_range(c, row, segment, group, p, w.cell_start)
                     for j in range(span[0], span[1]):
                         d = tk.pair_vector(xi, s.x[j], p)
-                        r = wp.length(d)
-                        if r < p.support_radius:
-                            if wp.static(mode != "summation"):
-                                divergence += (p.particle_mass / s.rho[j]) * wp.dot(
-                                    vi - s.v[j], tk.kernel_gradient(d, r, p)
-                                )
+                        r2 = wp.dot(d, d)
+                        if r2 < support2:
+                            r = wp.sqrt(r2)
                             wij = tk.kernel_value(r, p)
-                            mass_sum += p.particle_mass * wij
+                            mass_sum += wij
                             if wp.static(mode != "summation"):
-                                volume_sum += p.particle_mass / s.rho[j] * wij
+                                volume = real(1.0) / s.rho[j]
+                                gradient = tk.kernel_gradient(d, r, p)
+                                divergence += volume * wp.dot(vi - s.v[j], gradient)
+                                volume_sum += volume * wij
         if wp.static(mode == "summation"):
-            w.rho_new[i] = mass_sum
+            w.rho_new[i] = p.particle_mass * mass_sum
         else:
             start = rho_i
             if filter_step:
                 start = mass_sum / volume_sum
-            w.rho_new[i] = start + real(clock[DT]) * rho_i * divergence
+            w.rho_new[i] = start + real(clock[DT]) * rho_i * p.particle_mass * divergence
 
     @wp.kernel(module="unique", enable_backward=False)
     def accept_density(s: State, w: Scratch):

@@ -30,7 +30,9 @@ def kernel_normalisation(kernel: str, dim: int, smoothing_length: float) -> floa
 
 
 def make_smoothing(kernel: str, real):
-    """(shape, shape_derivative): W / kernel_norm and dW/dq / kernel_norm as functions of q."""
+    """(shape, gradient_shape): W / kernel_norm, and (dW/dq) / (q kernel_norm), as functions of
+    q; the second makes grad W = x_ij kernel_norm gradient_shape(q) / h^2 free of 1/r (finite at
+    r = 0, where x_ij = 0)."""
     if kernel == "wendland_c2":
 
         @wp.func
@@ -39,9 +41,9 @@ def make_smoothing(kernel: str, real):
             return t * t * t * t * (real(2.0) * q + real(1.0))
 
         @wp.func
-        def shape_derivative(q: real) -> real:
+        def gradient_shape(q: real) -> real:
             t = wp.max(real(1.0) - real(0.5) * q, real(0.0))
-            return real(-5.0) * q * t * t * t
+            return real(-5.0) * t * t * t
 
     elif kernel == "cubic_spline":
 
@@ -53,12 +55,12 @@ def make_smoothing(kernel: str, real):
             return real(0.25) * t * t * t
 
         @wp.func
-        def shape_derivative(q: real) -> real:
+        def gradient_shape(q: real) -> real:
             if q < real(1.0):
-                return real(-3.0) * q + real(2.25) * q * q
+                return real(-3.0) + real(2.25) * q
             t = wp.max(real(2.0) - q, real(0.0))
-            return real(-0.75) * t * t
+            return real(-0.75) * t * t / q
 
     else:
         raise ValueError(f"kernel={kernel!r}: allowed {KERNELS}")
-    return shape, shape_derivative
+    return shape, gradient_shape

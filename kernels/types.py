@@ -83,6 +83,8 @@ def params_struct(dim: int, precision: str):
             "smoothing_length": real,  # h [m]
             "support_radius": real,  # 2h [m]
             "kernel_norm": real,  # alpha_d / h^dim [1/m^dim]
+            "gradient_norm": real,  # alpha_d / h^(dim+2) [1/m^(dim+2)]
+            "inverse_smoothing_length": real,  # 1/h [1/m]
             "regulariser": real,  # 0.01 h^2 [m^2]
             "particle_mass": real,  # m = rho0 dx^dim [kg] (per unit depth in 2D)
             "rest_density": real,  # rho0 [kg/m^3]

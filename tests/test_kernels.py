@@ -54,6 +54,8 @@ def evaluate_kernel(dim, kernel, h, offsets, device):
     p = tk.Params()
     p.smoothing_length = h
     p.kernel_norm = kernel_normalisation(kernel, dim, h)
+    p.gradient_norm = p.kernel_norm / (h * h)
+    p.inverse_smoothing_length = 1.0 / h
     with wp.ScopedDevice(device):
         d = wp.array(offsets, dtype=tk.vec)
         w = wp.zeros(len(offsets), dtype=wp.float64)

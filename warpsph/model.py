@@ -206,6 +206,8 @@ def build_model(scene: Scene) -> Model:
         "smoothing_length": h,
         "support_radius": 2.0 * h,
         "kernel_norm": kernel_normalisation(scene.kernel, dim, h),
+        "gradient_norm": kernel_normalisation(scene.kernel, dim, h) / (h * h),
+        "inverse_smoothing_length": 1.0 / h,
         "regulariser": 0.01 * h * h,
         "particle_mass": fluid.rest_density * dx**dim,
         "rest_density": fluid.rest_density,
