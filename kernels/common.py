@@ -13,20 +13,23 @@ from .types import params_struct, scalar_types
 def toolkit(features):
     """Device functions closed over the feature set's dimension, precision, kernel and periodicity.
 
-    The sorted grid has cells of at least the support radius 2h, x fastest, and one copy of it
-    per particle group (fluid, then walls when the scene has any; grid.py). ``cell_start`` holds,
-    for every key k = group * cells + cell, the first sorted index whose key is >= k (empty cells
-    included), so the particles of one group in the consecutive cells c0..c1 are the contiguous
-    range [cell_start[g + c0], cell_start[g + c1 + 1]). A neighbour search therefore visits, per
-    group, 3^(dim-1) rows of three cells, one range per row (three when x is periodic).
+    The sorted grid has cells of at least 2h / R (R = ``cells_per_support``), x fastest, and
+    one copy of it per particle group (fluid, then walls when the scene has any; grid.py).
+    ``cell_start`` holds, for every key k = group * cells + cell, the first sorted index whose key
+    is >= k (empty cells included), so the particles of one group in the consecutive cells c0..c1
+    are the contiguous range [cell_start[g + c0], cell_start[g + c1 + 1]). A neighbour search
+    therefore visits, per group, (2R + 1)^(dim-1) rows of 2R + 1 cells, one range per row
+    (2R + 1 ranges of one cell when x is periodic).
     """
     dim = features.dim
     real, vec = scalar_types(dim, features.precision)
     Params = params_struct(dim, features.precision)
     periodic = tuple(features.periodic[:dim])
     shape, gradient_shape = make_smoothing(features.kernel, real)
-    rows = 3 ** (dim - 1)
-    segments = 3 if periodic[0] else 1
+    reach = features.cells_per_support
+    width = 2 * reach + 1
+    rows = width ** (dim - 1)
+    segments = width if periodic[0] else 1
     groups = 2 if features.walls else 1
     gamma_is_seven = features.gamma_is_seven
 
@@ -69,8 +72,8 @@ def toolkit(features):
     ) -> wp.vec2i:
         """Sorted index range [lo, hi) of one group's particles (FLUID_GROUP, WALL_GROUP) in one
         row segment of the cells around cell c."""
-        oy = row % 3 - 1
-        oz = row / 3 - 1
+        oy = row % wp.static(width) - wp.static(reach)
+        oz = row / wp.static(width) - wp.static(reach)
         if wp.static(dim == 2):
             oz = 0
         cy = wrap_axis(c[1] + oy, p.cell_counts[1], py)
@@ -79,10 +82,10 @@ def toolkit(features):
             return wp.vec2i(0, 0)
         base = group * p.cell_count + p.cell_counts[0] * (cy + p.cell_counts[1] * cz)
         if wp.static(px != 0):
-            cx = wrap_axis(c[0] + segment - 1, p.cell_counts[0], 1)
+            cx = wrap_axis(c[0] + segment - wp.static(reach), p.cell_counts[0], 1)
             return wp.vec2i(cell_start[base + cx], cell_start[base + cx + 1])
-        lo = wp.max(c[0] - 1, 0)
-        hi = wp.min(c[0] + 1, p.cell_counts[0] - 1)
+        lo = wp.max(c[0] - wp.static(reach), 0)
+        hi = wp.min(c[0] + wp.static(reach), p.cell_counts[0] - 1)
         return wp.vec2i(cell_start[base + lo], cell_start[base + hi + 1])
 
     @wp.func

@@ -60,13 +60,16 @@ def make_density_kernels(features):
                         r2 = wp.dot(d, d)
                         if r2 < support2:
                             r = wp.sqrt(r2)
-                            wij = tk.kernel_value(r, p)
-                            mass_sum += wij
-                            if wp.static(mode != "summation"):
+                            if wp.static(mode == "summation"):
+                                mass_sum += tk.kernel_value(r, p)
+                            else:
                                 volume = real(1.0) / s.rho[j]
                                 gradient = tk.kernel_gradient(d, r, p)
                                 divergence += volume * wp.dot(vi - s.v[j], gradient)
-                                volume_sum += volume * wij
+                                if filter_step:  # the Shepard sums only where they are used
+                                    wij = tk.kernel_value(r, p)
+                                    mass_sum += wij
+                                    volume_sum += volume * wij
         if wp.static(mode == "summation"):
             w.rho_new[i] = p.particle_mass * mass_sum
         else:

@@ -33,6 +33,7 @@ class Features:
     periodic: tuple
     gravity: bool
     gamma_is_seven: bool
+    cells_per_support: int
 
 
 @dataclass
@@ -177,9 +178,12 @@ def build_model(scene: Scene) -> Model:
     size = domain_hi - domain_lo
     counts = []
     for k in range(dim):
-        n = int(math.floor(size[k] / (2.0 * h) + 1e-9))
+        reach = scene.cells_per_support  # cells of 2h / reach: a search visits 2 reach + 1
+        n = int(math.floor(size[k] * reach / (2.0 * h) + 1e-9))
         if periodic[k]:
-            require(n >= 3, "periodic", periodic, f"axis {k} at least 3 support radii long (6h)")
+            require(
+                n >= 2 * reach + 1, "periodic", periodic, f"axis {k} at least 3 support radii long"
+            )
         counts.append(max(n, 1))
     cells = (*counts, *([1] * (3 - dim)))
     groups = 2 if len(wall_pts) > 0 else 1  # fluid and wall particles sort apart (grid.py)
@@ -253,6 +257,7 @@ def build_model(scene: Scene) -> Model:
         periodic=tuple(bool(p) for p in periodic) + (False,) * (3 - dim),
         gravity=bool(np.any(gravity != 0.0)),
         gamma_is_seven=gamma == 7.0,
+        cells_per_support=scene.cells_per_support,
         probes=len(probes["kind"]) > 0,
     )
     return Model(

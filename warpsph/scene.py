@@ -284,7 +284,9 @@ class Scene:
     re-initialisation every ``shepard_interval`` steps; 0 = never), "shepard" (Shepard-normalised
     summation every step) or "summation" (plain, for verification). cfl: factor C of the step.
     domain: (lo, hi) box; particles leaving it are flagged and excluded (None: fitted around the
-    particles and the prescribed motions). periodic: per axis. hydrostatic_init: start each fluid
+    particles and the prescribed motions). periodic: per axis. cells_per_support: grid cells
+    per support radius 2h (1: cells of 2h, 3^dim visited; 2: cells of h, 5^dim visited, fewer
+    candidate pairs; same physics, summation order aside). hydrostatic_init: start each fluid
     block with the hydrostatic density of its own depth below its top. probe_interval: time
     between probe samples (None: output_interval / 10). snapshot_times: extra frame times [s]
     (hit exactly, like the regular ones), e.g. the instants of an experiment's photographs.
@@ -309,6 +311,7 @@ class Scene:
     precision: str = "float32"
     domain: tuple | None = None
     periodic: tuple | None = None
+    cells_per_support: int = 2
     hydrostatic_init: bool = True
     probe_interval: float | None = None
     monitor_density: float = 0.2
@@ -422,6 +425,12 @@ class Scene:
             "an integer in [0, 10000] (0: never)",
         )
         require(_finite(self.cfl) and 0.0 < self.cfl <= 1.0, "cfl", self.cfl, "a number in (0, 1]")
+        require(
+            self.cells_per_support in (1, 2),
+            "cells_per_support",
+            self.cells_per_support,
+            "1 (cells of 2h) or 2 (cells of h)",
+        )
         require(self.precision in PRECISIONS, "precision", self.precision, " or ".join(PRECISIONS))
         require(
             len(self.gravity) == self.dim and all(_finite(g) for g in self.gravity),
@@ -530,6 +539,7 @@ class Scene:
         "shepard_interval",
         "cfl",
         "precision",
+        "cells_per_support",
         "hydrostatic_init",
         "probe_interval",
         "monitor_density",
