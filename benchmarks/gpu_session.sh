@@ -2,7 +2,9 @@
 # One batch of GPU work on a lent machine whose image lacks warp-lang (it has numpy, h5py,
 # matplotlib, pytest; see docs/performance.md, "GPU recipe"). Expects /tmp/w/part00 from the
 # previous call and .gpu/p2/part01 in the working tree; writes everything under $OUT.
-# Steps (arguments, in order): tests, core, column:DX (runs to 2 s, keeps the frame at 0.35 s).
+# Steps (arguments, in order): tests, core, column:DX (runs to 2 s, keeps the frame at 0.35 s),
+# bench:CASE:N,N,... (warpsph bench on the GPU), basebench:CASE:N,... (the same with the older
+# package under .gpu/base/warpsph, for a baseline measured on the same card in the same call).
 set -u
 mkdir -p /tmp/site /tmp/pkg "$OUT"
 if [ ! -d /tmp/site/warp ]; then
@@ -10,6 +12,7 @@ if [ ! -d /tmp/site/warp ]; then
 fi
 rm -rf /tmp/pkg/warpsph && cp -r warpsph /tmp/pkg/warpsph
 cp -r kernels /tmp/pkg/warpsph/kernels && cp -r scenarios /tmp/pkg/warpsph/scenarios
+if [ -d .gpu/base/warpsph ]; then rm -rf /tmp/base && mkdir -p /tmp/base && cp -r .gpu/base/warpsph /tmp/base/; fi
 export PYTHONPATH=/tmp/pkg:/tmp/site WARP_CACHE_PATH=/tmp/warpcache PYTHONUNBUFFERED=1
 REPO=$(pwd)
 cd /tmp  # so that `python3 -m` finds the copied package, not the source tree's warpsph/
@@ -30,5 +33,13 @@ for step in "$@"; do
         --no-report --set output_interval=0.05 --out "/tmp/col$dx" | tee "$OUT/column_$dx.txt"
       python3 "$REPO"/benchmarks/trim_run.py "/tmp/col$dx/column_impact_3d.h5" \
         "$OUT/column_impact_3d_dx$dx.h5" --times 0.35 ;;
+    bench:* | basebench:*)
+      spec=${step#*bench:}
+      name=${spec%%:*}
+      sizes=${spec#*:}
+      path=/tmp/pkg:/tmp/site
+      [ "${step%%:*}" = basebench ] && path=/tmp/base:/tmp/site
+      PYTHONPATH=$path python3 -m warpsph.cli bench "$name" --device cuda:0 --sizes ${sizes//,/ } \
+        --steps 200 --phase-steps 20 --out "$OUT/${step%%:*}_$name" 2>&1 | grep -v "^Module" ;;
   esac
 done

@@ -21,5 +21,8 @@ for n in 8000 30000 120000; do
   OMP_NUM_THREADS=2 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps "$steps" \
     --disable-output --openmp -d "pysph_$n" | tail -n 1 | sed 's/}$/, "threads": 2}/' >> pysph.jsonl
 done
-warpsph bench dam_break_2d --sizes 8000 30000 120000 --steps "$steps" --out .
+for threads in 1 2; do
+  warpsph bench dam_break_2d --sizes 8000 30000 120000 --steps "$steps" --threads "$threads" \
+    --out "warpsph_${threads}thread"
+done
 cat pysph.jsonl

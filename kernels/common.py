@@ -8,6 +8,9 @@ import warp as wp
 from .smoothing import make_smoothing
 from .types import params_struct, scalar_types
 
+CHUNK = 256
+"""Particles per block when a pass is shared by several launches (``particle_index``)."""
+
 
 @functools.cache
 def toolkit(features):
@@ -89,6 +92,14 @@ def toolkit(features):
         return wp.vec2i(cell_start[base + lo], cell_start[base + hi + 1])
 
     @wp.func
+    def particle_index(task: int, part: int, parts: int) -> int:
+        """The particle of thread ``task`` in part ``part`` of ``parts`` launches that share a
+        pass (host threads on the CPU; parts = 1 on a GPU): blocks of CHUNK particles dealt out
+        in turn, so each part gets fluid and walls alike and no two write one cache line."""
+        chunk = wp.static(CHUNK)
+        return ((task / chunk) * parts + part) * chunk + task % chunk
+
+    @wp.func
     def pair_vector(xi: vec, xj: vec, p: Params) -> vec:
         """x_ij = x_i - x_j, minimum image on periodic axes."""
         d = xi - xj
@@ -150,6 +161,7 @@ def toolkit(features):
         cell_coords=cell_coords,
         cell_index=cell_index,
         neighbour_range=neighbour_range,
+        particle_index=particle_index,
         pair_vector=pair_vector,
         pressure=pressure,
         density_of_pressure=density_of_pressure,

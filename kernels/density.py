@@ -35,8 +35,12 @@ def make_density_kernels(features):
         p: Params,
         clock: wp.array(dtype=wp.float64),
         counters: wp.array(dtype=wp.int32),
+        part: int,
+        parts: int,
     ):
-        i = wp.tid()
+        i = tk.particle_index(wp.tid(), part, parts)
+        if i >= s.x.shape[0]:
+            return
         rho_i = s.rho[i]
         w.rho_new[i] = rho_i
         if clock[TIME] >= clock[TARGET] or s.body[i] != FLUID:

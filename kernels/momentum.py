@@ -35,9 +35,16 @@ def make_interaction_kernel(features):
     walls = features.walls
 
     @wp.kernel(module="unique", enable_backward=False)
-    def interaction(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
-        i = wp.tid()
-        if clock[TIME] >= clock[TARGET]:
+    def interaction(
+        s: State,
+        w: Scratch,
+        p: Params,
+        clock: wp.array(dtype=wp.float64),
+        part: int,
+        parts: int,
+    ):
+        i = tk.particle_index(wp.tid(), part, parts)
+        if i >= s.x.shape[0] or clock[TIME] >= clock[TARGET]:
             return
         b = s.body[i]
         is_wall = b != FLUID

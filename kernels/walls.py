@@ -28,9 +28,16 @@ def make_wall_kernel(features):
     gravity = features.gravity
 
     @wp.kernel(module="unique", enable_backward=False)
-    def wall_state(s: State, w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
-        i = wp.tid()
-        if clock[TIME] >= clock[TARGET]:
+    def wall_state(
+        s: State,
+        w: Scratch,
+        p: Params,
+        clock: wp.array(dtype=wp.float64),
+        part: int,
+        parts: int,
+    ):
+        i = tk.particle_index(wp.tid(), part, parts)
+        if i >= s.x.shape[0] or clock[TIME] >= clock[TARGET]:
             return
         b = s.body[i]
         if b == FLUID or b == LOST:

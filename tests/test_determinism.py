@@ -86,3 +86,27 @@ def test_gpu_reduction_layout_sums_structure_forces(device):
     assert one.shape == folded.shape and len(one) > 10
     assert np.abs(one[:, 2]).max() > 100.0  # the weight of the water: a non-trivial sum
     np.testing.assert_allclose(folded, one, rtol=1e-5, atol=1e-4 * np.abs(one).max())
+
+
+def test_cpu_threads_give_the_one_thread_run_bit_for_bit():
+    """The pair passes shared by 3 host threads (dealt out in blocks of 256) change nothing."""
+
+    def run_with(threads):
+        scene = build_scene("dam_break_wet_2d", [], dx=0.009, t_end=0.03)
+        solver = Solver(build_model(scene), threads=threads)
+        solver.prepare()
+        solver.advance_to(0.03)
+        return solver
+
+    one, three = run_with(1), run_with(3)
+    assert three.threads == 3 and three.graphs == [None, None]  # launched from Python
+    assert one.steps == three.steps > 20
+    for name in ("x", "v", "rho", "id"):
+        assert np.array_equal(one.fields()[name], three.fields()[name]), name
+
+
+def test_threads_option_is_checked(capsys):
+    from warpsph.cli import main
+
+    assert main(["bench", "--threads", "0", "--sizes", "600", "--steps", "1"]) == 2
+    assert "--threads=0: allowed an integer in [1, 256]" in capsys.readouterr().err

@@ -50,3 +50,29 @@ def test_particles_leaving_the_domain_are_flagged_counted_and_frozen(device):
     assert 0 < np.count_nonzero(gone) == solver.statistics()["lost"]
     assert np.all(f["x"][gone, 1] < -0.3 + 0.05)  # frozen where they crossed the boundary
     assert len(f["id"]) == solver.particle_count  # nothing is dropped from the arrays
+
+
+def test_cell_table_by_search_equals_the_linear_fill(device):
+    """The GPU's per-key binary search and the CPU's linear fill build the same cell table, and
+    the fluid keys come first: cell_start[cells] is the fluid count, the table ends at n."""
+    import warp as wp
+
+    from warpsph.cli import build_scene
+    from warpsph.model import build_model
+    from warpsph.solver import Solver
+
+    scene = build_scene("dam_break_dry_2d", [], dx=0.01, t_end=0.01)
+    model = build_model(scene)
+    solver = Solver(model, device=device)
+    solver.prepare()
+    solver.advance_to(0.01)  # a few steps: sorted keys of a flowing state
+    k, w, p, n = solver.kernels, solver.scratch, solver.params, solver.particle_count
+    with wp.ScopedDevice(solver.device):
+        wp.launch(k.cell_ranges, n, inputs=[w, n, p.key_count])
+        linear = w.cell_start.numpy().copy()
+        w.cell_start.zero_()
+        wp.launch(k.cell_ranges_search, p.key_count + 1, inputs=[w, n])
+        searched = w.cell_start.numpy()
+    assert np.array_equal(linear, searched)
+    assert linear[p.cell_count] == model.fluid_count and linear[-1] == n
+    assert np.all(np.diff(linear) >= 0)

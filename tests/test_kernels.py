@@ -30,6 +30,7 @@ def features(dim, kernel):
         periodic=(False, False, False),
         gravity=False,
         gamma_is_seven=True,
+        cells_per_support=2,
         probes=False,
     )
 

@@ -79,6 +79,7 @@ def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) 
         "case": case,
         "size": size,
         "device": solver.device,
+        "threads": solver.threads,
         "dx": scene.dx,
         "particles": n,
         "fluid_particles": model.fluid_count,
@@ -119,7 +120,8 @@ def run_bench(
             )
             echo(
                 f"{case} {row['particles']} particles ({row['fluid_particles']} fluid) on "
-                f"{row['device']}: {row['steps']} steps in {row['wall_s']:.3g} s (+"
+                f"{row['device']} ({row['threads']} thread{'s' if row['threads'] > 1 else ''}): "
+                f"{row['steps']} steps in {row['wall_s']:.3g} s (+"
                 f"{row['compile_s']:.1f} s compile): {row['particle_steps_per_s']:.3g} "
                 f"particle-steps/s, {row['ms_per_step']:.3g} ms/step [{phases} ms], "
                 f"{row['device_bytes_per_particle']:.0f} B/particle"

@@ -71,6 +71,12 @@ def build_scene(
 
 def _device_option(parser) -> None:
     parser.add_argument("--device", default="cpu", help="cpu, cuda or cuda:N (default cpu)")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        help="CPU threads of the pair passes (default: every core this process may use; "
+        "the result is bit-identical for any count)",
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -257,6 +263,10 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "threads", None) is not None:
+            from .solver import set_default_threads
+
+            set_default_threads(args.threads)
         if args.command == "list":
             for name in scenario_names():
                 doc = (load_scenario(name).__doc__ or "").strip().splitlines()[0]

@@ -4,17 +4,26 @@ A step reads one state and writes the other: the grid sort gathers state A into 
 order, and every later pass of the step works on B. Two graphs are captured, A->B and B->A, and
 replayed alternately. dt, the time and the output target live in device arrays, so the graphs
 stay valid while dt changes; the host reads them only between batches of replays.
+
+Warp runs a CPU kernel on one thread. With ``threads`` > 1 on the CPU, the three pair passes
+(density, wall, interaction) are each launched as that many parts at once from host threads
+(Warp releases the GIL while a kernel runs); every particle is still summed by one thread in the
+same order, so the result is bit-identical to one thread. Such a step is launched from Python
+rather than replayed from a captured CPU graph (a graph replays on one thread).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import warp as wp
 
 from .kernels import step_kernels
+from .kernels.common import CHUNK
 from .kernels.types import (
     CLOCK_SLOTS,
     COUNTER_SLOTS,
@@ -61,6 +70,30 @@ SERIES_CAPACITY = 4096
 """Steps between two host reads at most (rows of the on-device force series buffer)."""
 
 
+def available_cores() -> int:
+    """CPU cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+_default_threads = [None]
+_pools: dict = {}
+
+
+def set_default_threads(threads: int | None) -> None:
+    """CPU threads of every later Solver that is not given ``threads`` (None: all cores)."""
+    if threads is not None and not (isinstance(threads, int) and 1 <= threads <= 256):
+        raise ValueError(f"--threads={threads!r}: allowed an integer in [1, 256]")
+    _default_threads[0] = threads
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    if workers not in _pools:
+        _pools[workers] = ThreadPoolExecutor(workers, thread_name_prefix="warpsph")
+    return _pools[workers]
+
+
 class SimulationError(RuntimeError):
     """The run became unphysical; the message says where and what to change."""
 
@@ -88,15 +121,21 @@ class Solver:
         use_graph: bool = True,
         restart: dict | None = None,
         reduction_slots: tuple[int, int] | None = None,
+        threads: int | None = None,
     ):
         """``restart``: a frame as written by the recorder (arrays in the solver's order, with
         ``a``, and the attributes ``time``, ``step``, ``dt_stable``): the run continues from it
         exactly as it would have without the interruption. ``reduction_slots`` = (slots, fold
         slots) overrides the device's choice (1 slot on the CPU; n/256 folded into 256 on a GPU):
-        for verification, as ``use_graph``."""
+        for verification, as ``use_graph``. ``threads``: CPU threads of the pair passes (None:
+        ``set_default_threads``, else all cores; 1 on a GPU)."""
         self.reduction_slots = reduction_slots
         self.model = model
         self.device = resolve_device(device)
+        threads = threads if threads is not None else _default_threads[0] or available_cores()
+        if not (isinstance(threads, int) and 1 <= threads <= 256):
+            raise ValueError(f"--threads={threads!r}: allowed an integer in [1, 256]")
+        self.threads = threads if self.device == "cpu" else 1
         self.use_graph = use_graph
         features = model.features
         self.kernels = step_kernels(features)
@@ -246,13 +285,13 @@ class Solver:
         else:
             wp.launch(k.cell_ranges_search, p.key_count + 1, inputs=[w, n])
         mark("grid and reorder")
-        wp.launch(k.density_pass, n, inputs=[dst, w, p, clock, self.counters])
+        self._pair_pass(k.density_pass, [dst, w, p, clock, self.counters])
         wp.launch(k.accept_density, n, inputs=[dst, w])
         mark("density pass")
         if k.wall_state is not None:
-            wp.launch(k.wall_state, n, inputs=[dst, w, p, clock])
+            self._pair_pass(k.wall_state, [dst, w, p, clock])
             mark("wall pass")
-        wp.launch(k.interaction, n, inputs=[dst, w, p, clock])
+        self._pair_pass(k.interaction, [dst, w, p, clock])
         mark("interaction pass")
         wp.launch(k.finish, p.block_count, inputs=[dst, w, p, clock])
         if p.block_count > p.fold_count:
@@ -264,6 +303,23 @@ class Solver:
             wp.launch(k.sample_probes, p.probe_count, inputs=[dst, w, p, clock, self.counters])
             wp.launch(k.sample_clock, 1, inputs=[p, clock, self.counters])
             mark("probes")
+
+    def _pair_pass(self, kernel, inputs):
+        """Launch a pair pass over every particle: in ``threads`` parts at once on the CPU."""
+        n, parts = self.particle_count, self.threads
+        if parts == 1:
+            wp.launch(kernel, n, inputs=[*inputs, 0, 1], device=self.device)
+            return
+        size = math.ceil(n / (CHUNK * parts)) * CHUNK
+        pending = [
+            _pool(parts - 1).submit(
+                wp.launch, kernel, size, inputs=[*inputs, part, parts], device=self.device
+            )
+            for part in range(1, parts)
+        ]
+        wp.launch(kernel, size, inputs=[*inputs, 0, parts], device=self.device)
+        for job in pending:
+            job.result()
 
     def step(self, count: int, mark=None) -> None:
         """Take ``count`` steps towards the scene's end time (replayed graphs; with ``mark``,
@@ -290,7 +346,7 @@ class Solver:
     def _replay(self, count: int):
         for _ in range(count):
             src, dst = self.current, 1 - self.current
-            if self.use_graph:
+            if self.graphs[src] is not None:
                 wp.capture_launch(self.graphs[src])
             else:
                 self._launch_step(self.states[src], self.states[dst])
@@ -306,7 +362,7 @@ class Solver:
             wp.utils.radix_sort_pairs(
                 w.sort_keys, w.sort_index, self.particle_count, end_bit=self.key_bits
             )
-            if self.use_graph:
+            if self.use_graph and self.threads == 1:
                 for src in (0, 1):
                     with wp.ScopedCapture(device=self.device) as capture:
                         self._launch_step(self.states[src], self.states[1 - src])
