@@ -11,9 +11,9 @@ sound waves, which grows without bound.
 dt^{n+1} = min(C min_i dt_i, dt_viscous, t_target - t^{n+1}); it lives in a device array, so a
 captured graph stays valid while it changes, and output times are hit exactly. Reductions run
 in fixed slots: slot b of ``finish`` takes particles b, b + B, b + 2B, ... (B slots: 1 on the
-CPU, one per 256 particles on a GPU, so neighbouring threads read neighbouring particles), a GPU
-then folds the B slots into ``fold_count`` the same way, and one thread reduces those: no float
-atomics, the same order every run.
+CPU, one per 32 particles on a GPU, so neighbouring threads read neighbouring particles), a GPU
+then folds the B slots the same way, 32 into one, until ``fold_count`` are left, and one thread
+reduces those: no float atomics, the same order every run.
 """
 
 import warp as wp
@@ -210,19 +210,19 @@ def make_integration_kernels(features):
         return min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index
 
     @wp.kernel(module="unique", enable_backward=False)
-    def fold(w: Scratch, p: Params, clock: wp.array(dtype=wp.float64)):
-        """GPU only: slot t (< fold_count) takes over slots t, t + fold_count, ... in place."""
+    def fold(w: Scratch, p: Params, clock: wp.array(dtype=wp.float64), count: int, slots: int):
+        """GPU only: slot t (< slots) takes over slots t, t + slots, ... < count, in place."""
         t = wp.tid()
         if clock[TIME] >= clock[TARGET]:
             return
         min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index = reduce_slots(
-            w, t, p.block_count, p.fold_count
+            w, t, count, slots
         )
         if wp.static(forces):
             for f in range(p.force_body_count):
                 total = vec()
                 turning = moment()
-                for k in range(t, p.block_count, p.fold_count):
+                for k in range(t, count, slots):
                     total = total + w.block_force[k * p.force_body_count + f]
                     turning = turning + w.block_torque[k * p.force_body_count + f]
                 w.block_force[t * p.force_body_count + f] = total

@@ -53,9 +53,9 @@ def test_float64_build_runs_and_agrees_with_float32(device):
 
 
 def test_gpu_reduction_layout_matches_the_cpu_layout(device):
-    """Finish slots strided over the particles, folded, then reduced (the GPU's layout, forced
-    here with 7 slots folded into 3) give the same run as one slot: min/max/counts are order-free,
-    so the trajectory is bit-identical."""
+    """Finish slots strided over the particles, folded in a cascade, then reduced (the GPU's
+    layout, forced here: 200 slots folded into 7, then 3) give the one-slot run: min/max/counts
+    are order-free, so the trajectory is bit-identical."""
 
     def run_with(slots):
         scene = build_scene("dam_break_wet_2d", [], dx=0.009, t_end=0.03)
@@ -64,7 +64,7 @@ def test_gpu_reduction_layout_matches_the_cpu_layout(device):
         solver.advance_to(0.03)
         return solver
 
-    one, folded = run_with((1, 1)), run_with((7, 3))
+    one, folded = run_with((1, 1)), run_with((200, 3))
     assert one.steps == folded.steps > 20
     for name in ("x", "v", "rho"):
         assert np.array_equal(one.fields()[name], folded.fields()[name]), name
@@ -72,8 +72,8 @@ def test_gpu_reduction_layout_matches_the_cpu_layout(device):
 
 
 def test_gpu_reduction_layout_sums_structure_forces(device):
-    """The force on a recorded structure (the tank under a resting column) summed in 7 slots
-    folded into 3 equals the one-slot sum to float32 round-off."""
+    """The force on a recorded structure (the tank under a resting column) summed in 200 slots
+    folded into 7, then 3, equals the one-slot sum to float32 round-off."""
 
     def force_with(slots):
         scene = build_scene("hydrostatic_tank", [], dx=0.05, t_end=0.05)
@@ -82,7 +82,7 @@ def test_gpu_reduction_layout_sums_structure_forces(device):
         solver.advance_to(0.05)
         return solver.take_series()[("force", "tank")]
 
-    one, folded = force_with((1, 1)), force_with((7, 3))
+    one, folded = force_with((1, 1)), force_with((200, 3))
     assert one.shape == folded.shape and len(one) > 10
     assert np.abs(one[:, 2]).max() > 100.0  # the weight of the water: a non-trivial sum
     np.testing.assert_allclose(folded, one, rtol=1e-5, atol=1e-4 * np.abs(one).max())

@@ -92,8 +92,11 @@ def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) 
         "device_bytes_per_particle": solver.array_bytes() / n,
         "peak_host_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }
+    grid = sum(seconds for phase, seconds in phases.items() if phase.startswith("grid"))
+    phases = {"grid and reorder": grid, **phases}  # the three grid phases, and their sum
     for phase, seconds in phases.items():
-        row[f"ms_{phase.replace(' ', '_')}"] = 1e3 * seconds / phase_steps
+        name = phase.replace(": ", " ").replace(" ", "_")
+        row[f"ms_{name}"] = 1e3 * seconds / phase_steps
     return row
 
 

@@ -65,6 +65,8 @@ HALT_REASONS = {
 
 FOLD_SLOTS = 256
 """Reduction slots a GPU folds ``finish``'s slots into before the one-thread clock kernel."""
+FOLD_FACTOR = 32
+"""Particles per ``finish`` slot on a GPU, and slots per slot of each fold."""
 
 SERIES_CAPACITY = 4096
 """Steps between two host reads at most (rows of the on-device force series buffer)."""
@@ -126,7 +128,7 @@ class Solver:
         """``restart``: a frame as written by the recorder (arrays in the solver's order, with
         ``a``, and the attributes ``time``, ``step``, ``dt_stable``): the run continues from it
         exactly as it would have without the interruption. ``reduction_slots`` = (slots, fold
-        slots) overrides the device's choice (1 slot on the CPU; n/256 folded into 256 on a GPU):
+        slots) overrides the device's choice (1 slot on the CPU; n/32 folded into 256 on a GPU):
         for verification, as ``use_graph``. ``threads``: CPU threads of the pair passes (None:
         ``set_default_threads``, else all cores; 1 on a GPU)."""
         self.reduction_slots = reduction_slots
@@ -176,7 +178,7 @@ class Solver:
                 p.cell_counts = wp.vec3i(*value)
             else:
                 setattr(p, name, value)
-        p.block_count = 1 if self.device == "cpu" else max(math.ceil(n / 256), 1)
+        p.block_count = 1 if self.device == "cpu" else max(math.ceil(n / FOLD_FACTOR), 1)
         p.fold_count = FOLD_SLOTS
         if self.reduction_slots is not None:
             p.block_count, p.fold_count = self.reduction_slots
@@ -279,12 +281,14 @@ class Solver:
         mark("integration")
         wp.launch(k.cell_keys, n, inputs=[src, w, p])
         wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n, end_bit=self.key_bits)
+        mark("grid: keys and sort")
         wp.launch(k.reorder, n, inputs=[src, dst, w])
+        mark("grid: reorder")
         if self.device == "cpu":
             wp.launch(k.cell_ranges, n, inputs=[w, n, p.key_count])
         else:
             wp.launch(k.cell_ranges_search, p.key_count + 1, inputs=[w, n])
-        mark("grid and reorder")
+        mark("grid: cell table")
         self._pair_pass(k.density_pass, [dst, w, p, clock, self.counters])
         wp.launch(k.accept_density, n, inputs=[dst, w])
         mark("density pass")
@@ -294,8 +298,11 @@ class Solver:
         self._pair_pass(k.interaction, [dst, w, p, clock])
         mark("interaction pass")
         wp.launch(k.finish, p.block_count, inputs=[dst, w, p, clock])
-        if p.block_count > p.fold_count:
-            wp.launch(k.fold, p.fold_count, inputs=[w, p, clock])
+        count = p.block_count
+        while count > p.fold_count:  # a fixed cascade (same launches every step)
+            slots = max(p.fold_count, math.ceil(count / FOLD_FACTOR))
+            wp.launch(k.fold, slots, inputs=[w, p, clock, count, slots])
+            count = slots
         mark("integration")
         wp.launch(k.advance_clock, 1, inputs=[w, p, clock, self.counters, self.stats])
         mark("dt reduction and clock")
