@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # warpsph vs PySPH on the same machine, same 2D dam break (benchmarks/pysph_dam_break.py),
-# same particle counts and step counts, outputs off. PySPH goes into its own throwaway venv.
-# Usage: bash benchmarks/pysph_compare.sh [OUT_DIR] [STEPS]
+# same particle counts and step counts, outputs off, best of REPEATS timed runs for both codes
+# (a shared machine's noise only ever adds time). PySPH goes into its own throwaway venv.
+# Usage: bash benchmarks/pysph_compare.sh [OUT_DIR] [STEPS] [REPEATS]
 set -eu
 out=${1:-results/pysph}
 steps=${2:-200}
+repeats=${3:-3}
 here=$(cd "$(dirname "$0")" && pwd)
 venv=${PYSPH_VENV:-/tmp/pysph_venv}
 mkdir -p "$out"
@@ -13,16 +15,22 @@ if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -c "import pysph" 2>/dev/
   "$venv/bin/pip" install -q pysph
 fi
 cd "$out"
+rm -f pysph.jsonl
 for n in 8000 30000 120000; do
   "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps 2 --disable-output \
     -d "pysph_$n" > /dev/null 2>&1  # compile PySPH's generated code once
-  OMP_NUM_THREADS=1 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps "$steps" \
-    --disable-output -d "pysph_$n" | tail -n 1 | sed 's/}$/, "threads": 1}/' >> pysph.jsonl
-  OMP_NUM_THREADS=2 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" --steps "$steps" \
-    --disable-output --openmp -d "pysph_$n" | tail -n 1 | sed 's/}$/, "threads": 2}/' >> pysph.jsonl
+  for _ in $(seq "$repeats"); do
+    OMP_NUM_THREADS=1 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" \
+      --steps "$steps" --disable-output -d "pysph_$n" | tail -n 1 \
+      | sed 's/}$/, "threads": 1}/' >> pysph.jsonl
+    OMP_NUM_THREADS=2 "$venv/bin/python" "$here/pysph_dam_break.py" --fluid "$n" \
+      --steps "$steps" --disable-output --openmp -d "pysph_$n" | tail -n 1 \
+      | sed 's/}$/, "threads": 2}/' >> pysph.jsonl
+  done
 done
 for threads in 1 2; do
-  warpsph bench dam_break_2d --sizes 8000 30000 120000 --steps "$steps" --threads "$threads" \
-    --out "warpsph_${threads}thread"
+  warpsph bench dam_break_2d --sizes 8000 30000 120000 --steps "$steps" --repeats "$repeats" \
+    --threads "$threads" --out "warpsph_${threads}thread"
 done
-cat pysph.jsonl
+python3 "$here/pysph_table.py" pysph.jsonl warpsph_1thread/bench.json warpsph_2thread/bench.json \
+  | tee ratios.md

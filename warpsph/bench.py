@@ -48,7 +48,11 @@ def dam_break_3d(particles: int):
     return scene
 
 
-def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) -> dict:
+def bench_case(
+    case: str, size: int, steps: int, phase_steps: int, device: str, repeats: int = 1
+) -> dict:
+    """One case and size: ``repeats`` timed batches of ``steps`` (the best is reported, the
+    median kept beside it: a shared machine's noise only ever adds time), then the phases."""
     import warp as wp
 
     from .model import build_model
@@ -59,9 +63,12 @@ def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) 
     solver = Solver(model, device=device)
     compile_seconds = solver.prepare()
     solver.step(10)  # warm-up: first evaluation, caches, clocks
-    start = time.perf_counter()
-    solver.step(steps)
-    wall = time.perf_counter() - start
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        solver.step(steps)
+        walls.append(time.perf_counter() - start)
+    wall = min(walls)
     phases: dict = {}
     last = [time.perf_counter()]
 
@@ -85,6 +92,8 @@ def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) 
         "fluid_particles": model.fluid_count,
         "steps": steps,
         "wall_s": wall,
+        "repeats": repeats,
+        "wall_s_median": sorted(walls)[len(walls) // 2],
         "compile_s": compile_seconds,
         "particle_steps_per_s": n * steps / wall,
         "fluid_particle_steps_per_s": model.fluid_count * steps / wall,
@@ -101,7 +110,7 @@ def bench_case(case: str, size: int, steps: int, phase_steps: int, device: str) 
 
 
 def run_bench(
-    cases=None, sizes=None, steps=100, phase_steps=20, device="cpu", out=None, echo=print
+    cases=None, sizes=None, steps=100, phase_steps=20, device="cpu", out=None, echo=print, repeats=1
 ) -> list:
     cases = list(cases or CASES)
     for case in cases:
@@ -109,12 +118,14 @@ def run_bench(
             raise SceneError(f"case={case!r}: allowed {', '.join(CASES)}")
     if steps < 1 or phase_steps < 1:
         raise SceneError(f"--steps={steps}: allowed >= 1 (and --phase-steps >= 1)")
+    if not 1 <= repeats <= 100:
+        raise SceneError(f"--repeats={repeats}: allowed an integer in [1, 100]")
     rows = []
     for case in cases:
         for size in sizes or DEFAULT_SIZES[case]:
             if size < 100:
                 raise SceneError(f"--sizes={size}: allowed >= 100 particles")
-            row = bench_case(case, int(size), steps, phase_steps, device)
+            row = bench_case(case, int(size), steps, phase_steps, device, repeats)
             rows.append(row)
             phases = ", ".join(
                 f"{k[3:].replace('_', ' ')} {v:.3g}"

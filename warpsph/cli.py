@@ -254,6 +254,12 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--phase-steps", type=int, default=20, help="steps of the per-phase pass (default 20)"
     )
+    bench.add_argument(
+        "--repeats",
+        type=int,
+        default=1,
+        help="timed batches per size; the best is reported, the median kept (default 1)",
+    )
     _device_option(bench)
     bench.add_argument("--out", default="results/bench", help="folder (default results/bench)")
     return parser
@@ -291,7 +297,15 @@ def main(argv=None) -> int:
         if args.command == "bench":
             from .bench import run_bench
 
-            run_bench(args.cases, args.sizes, args.steps, args.phase_steps, args.device, args.out)
+            run_bench(
+                args.cases,
+                args.sizes,
+                args.steps,
+                args.phase_steps,
+                args.device,
+                args.out,
+                repeats=args.repeats,
+            )
             return 0
         if args.command == "stability":
             from .stability import CASES, run_suite
