@@ -1,7 +1,8 @@
 """``warpsph bench``: particle-steps per second of the standard cases, outputs off.
 
 Per case and size: particles (fluid + boundary), steps, wall time of the timed steps (replayed
-graphs, after warm-up steps; compilation and graph capture reported apart), particle-steps/s,
+graphs, or on the CPU with several threads launched from Python, after warm-up steps; the best
+of ``repeats`` batches; compilation and graph capture reported apart), threads, particle-steps/s,
 fluid-particle-steps/s, ms per step split by phase (a second, shorter pass of plain launches
 with a device synchronisation after each phase), device-array bytes per particle and the peak
 host memory of the process.
@@ -9,7 +10,8 @@ host memory of the process.
 Cases: ``dam_break_2d`` — a water column a wide and 2a high (a = 0.05715 m) in a 4a-long tank,
 Wendland C2, h = 1.3 dx, continuity + Shepard every 30 steps, Q1 = 0.05, c0 = 20 sqrt(2 g a);
 sizes are fluid particle counts. ``dam_break_3d`` — the column-impact geometry
-(``column_impact_3d``); sizes are approximate total particle counts (dx chosen to match).
+(``column_impact_3d``); sizes are approximate total particle counts (dx from a fit of the
+count to dx, within ~5 %).
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ import math
 import resource
 import time
 from pathlib import Path
+
+import numpy as np
 
 from .scene import SceneError
 
@@ -40,10 +44,18 @@ def dam_break_2d(fluid_particles: int):
 
 
 def dam_break_3d(particles: int):
+    """``column_impact_3d`` with dx from N(dx) = a / dx^3 + b / dx^2 (fluid volume and wall
+    surface), a and b fitted to the particle counts of two coarse builds."""
+    from .model import build_model
     from .scenarios import column_impact_3d
 
-    dx = 0.02 * (45_372 / particles) ** (1.0 / 3.0)  # 45 372 particles at dx = 0.02 m
-    scene = column_impact_3d.build(dx=dx, end_time=10.0)
+    coarse = (0.03, 0.02)
+    counts = [
+        build_model(column_impact_3d.build(dx=dx, end_time=1.0)).particle_count for dx in coarse
+    ]
+    a, b = np.linalg.solve([[dx**-3, dx**-2] for dx in coarse], counts)
+    inverse = max(np.roots([a, b, 0.0, -particles]).real)  # 1/dx solving a u^3 + b u^2 = N
+    scene = column_impact_3d.build(dx=1.0 / inverse, end_time=10.0)
     scene.output_interval = 10.0
     return scene
 
