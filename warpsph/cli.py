@@ -74,8 +74,8 @@ def _device_option(parser) -> None:
     parser.add_argument(
         "--threads",
         type=int,
-        help="CPU threads of the pair passes (default: every core this process may use; "
-        "the result is bit-identical for any count)",
+        help="CPU threads of the pair passes (default: every core this process may use, at "
+        "most one per 4000 particles; the result is bit-identical for any count)",
     )
 
 

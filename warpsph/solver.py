@@ -65,6 +65,10 @@ HALT_REASONS = {
 
 FOLD_SLOTS = 256
 """Reduction slots a GPU folds ``finish``'s slots into before the one-thread clock kernel."""
+PARTICLES_PER_THREAD = 4000
+"""Below this many particles per core the default is fewer CPU threads: a threaded step is
+launched from Python, which costs more than it saves on a small scene (the 4917-particle main
+job: 36.6 s on one thread with a CPU graph, 40.7 s on two)."""
 FOLD_FACTOR = 32
 """Particles per ``finish`` slot on a GPU, and slots per slot of each fold."""
 
@@ -130,11 +134,15 @@ class Solver:
         exactly as it would have without the interruption. ``reduction_slots`` = (slots, fold
         slots) overrides the device's choice (1 slot on the CPU; n/32 folded into 256 on a GPU):
         for verification, as ``use_graph``. ``threads``: CPU threads of the pair passes (None:
-        ``set_default_threads``, else all cores; 1 on a GPU)."""
+        ``set_default_threads``, else every core but at least PARTICLES_PER_THREAD particles per
+        thread; 1 on a GPU)."""
         self.reduction_slots = reduction_slots
         self.model = model
         self.device = resolve_device(device)
-        threads = threads if threads is not None else _default_threads[0] or available_cores()
+        if threads is None:
+            threads = _default_threads[0] or min(
+                available_cores(), max(1, model.particle_count // PARTICLES_PER_THREAD)
+            )
         if not (isinstance(threads, int) and 1 <= threads <= 256):
             raise ValueError(f"--threads={threads!r}: allowed an integer in [1, 256]")
         self.threads = threads if self.device == "cpu" else 1
