@@ -76,9 +76,16 @@ def make_grid_kernels(features):
                 w.cell_start[c] = particle_count
 
     @wp.kernel(module="unique", enable_backward=False)
+    def count_keys(w: Scratch):
+        """cell_start[k] += 1 for each particle of key k: with cell_start zeroed before and an
+        exclusive scan after, the same table as ``cell_ranges`` (the GPU's choice; integer
+        atomics, so the counts, and the table, are exact and the same every run)."""
+        wp.atomic_add(w.cell_start, w.sort_keys[wp.tid()], 1)
+
+    @wp.kernel(module="unique", enable_backward=False)
     def cell_ranges_search(w: Scratch, particle_count: int):
         """The same table with one thread per key, each a binary search of the sorted keys:
-        no thread fills a long run of empty cells alone (the GPU's choice)."""
+        no thread fills a long run of empty cells alone."""
         k = wp.tid()
         lo = int(0)
         hi = particle_count
@@ -90,4 +97,4 @@ def make_grid_kernels(features):
                 hi = middle
         w.cell_start[k] = lo
 
-    return cell_keys, reorder, cell_ranges, cell_ranges_search
+    return cell_keys, reorder, cell_ranges, cell_ranges_search, count_keys

@@ -24,6 +24,7 @@ class StepKernels:
     reorder: object
     cell_ranges: object
     cell_ranges_search: object
+    count_keys: object
     density_pass: object
     accept_density: object
     wall_state: object | None
@@ -43,6 +44,7 @@ class StepKernels:
             self.reorder,
             self.cell_ranges,
             self.cell_ranges_search,
+            self.count_keys,
             self.density_pass,
             self.accept_density,
             self.wall_state,
@@ -59,7 +61,7 @@ class StepKernels:
 
 @functools.cache
 def step_kernels(features) -> StepKernels:
-    cell_keys, reorder, cell_ranges, cell_ranges_search = make_grid_kernels(features)
+    cell_keys, reorder, cell_ranges, cell_ranges_search, count_keys = make_grid_kernels(features)
     density_pass, accept_density = make_density_kernels(features)
     wall_state = make_wall_kernel(features) if features.walls else None
     advance, finish, fold, advance_clock, set_target = make_integration_kernels(features)
@@ -75,6 +77,7 @@ def step_kernels(features) -> StepKernels:
         reorder=reorder,
         cell_ranges=cell_ranges,
         cell_ranges_search=cell_ranges_search,
+        count_keys=count_keys,
         density_pass=density_pass,
         accept_density=accept_density,
         wall_state=wall_state,

@@ -294,8 +294,10 @@ class Solver:
         mark("grid: reorder")
         if self.device == "cpu":
             wp.launch(k.cell_ranges, n, inputs=[w, n, p.key_count])
-        else:
-            wp.launch(k.cell_ranges_search, p.key_count + 1, inputs=[w, n])
+        else:  # counts and a scan: parallel over particles and keys alike
+            w.cell_start.zero_()
+            wp.launch(k.count_keys, n, inputs=[w])
+            wp.utils.array_scan(w.cell_start, w.cell_start, inclusive=False)
         mark("grid: cell table")
         self._pair_pass(k.density_pass, [dst, w, p, clock, self.counters])
         wp.launch(k.accept_density, n, inputs=[dst, w])
