@@ -82,19 +82,4 @@ def make_grid_kernels(features):
         atomics, so the counts, and the table, are exact and the same every run)."""
         wp.atomic_add(w.cell_start, w.sort_keys[wp.tid()], 1)
 
-    @wp.kernel(module="unique", enable_backward=False)
-    def cell_ranges_search(w: Scratch, particle_count: int):
-        """The same table with one thread per key, each a binary search of the sorted keys:
-        no thread fills a long run of empty cells alone."""
-        k = wp.tid()
-        lo = int(0)
-        hi = particle_count
-        while lo < hi:
-            middle = (lo + hi) / 2
-            if w.sort_keys[middle] < k:
-                lo = middle + 1
-            else:
-                hi = middle
-        w.cell_start[k] = lo
-
-    return cell_keys, reorder, cell_ranges, cell_ranges_search, count_keys
+    return cell_keys, reorder, cell_ranges, count_keys

@@ -23,7 +23,6 @@ class StepKernels:
     cell_keys: object
     reorder: object
     cell_ranges: object
-    cell_ranges_search: object
     count_keys: object
     density_pass: object
     accept_density: object
@@ -43,7 +42,6 @@ class StepKernels:
             self.cell_keys,
             self.reorder,
             self.cell_ranges,
-            self.cell_ranges_search,
             self.count_keys,
             self.density_pass,
             self.accept_density,
@@ -61,7 +59,7 @@ class StepKernels:
 
 @functools.cache
 def step_kernels(features) -> StepKernels:
-    cell_keys, reorder, cell_ranges, cell_ranges_search, count_keys = make_grid_kernels(features)
+    cell_keys, reorder, cell_ranges, count_keys = make_grid_kernels(features)
     density_pass, accept_density = make_density_kernels(features)
     wall_state = make_wall_kernel(features) if features.walls else None
     advance, finish, fold, advance_clock, set_target = make_integration_kernels(features)
@@ -76,7 +74,6 @@ def step_kernels(features) -> StepKernels:
         cell_keys=cell_keys,
         reorder=reorder,
         cell_ranges=cell_ranges,
-        cell_ranges_search=cell_ranges_search,
         count_keys=count_keys,
         density_pass=density_pass,
         accept_density=accept_density,

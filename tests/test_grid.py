@@ -52,9 +52,9 @@ def test_particles_leaving_the_domain_are_flagged_counted_and_frozen(device):
     assert len(f["id"]) == solver.particle_count  # nothing is dropped from the arrays
 
 
-def test_cell_table_by_search_or_counts_equals_the_linear_fill(device):
-    """A per-key binary search, counts and an exclusive scan (the GPU's), and the CPU's linear
-    fill build the same cell table, and
+def test_cell_table_by_counts_equals_the_linear_fill(device):
+    """Key counts and an exclusive scan (the GPU's build) and the CPU's linear fill give the
+    same cell table, and
     the fluid keys come first: cell_start[cells] is the fluid count, the table ends at n."""
     import warp as wp
 
@@ -72,12 +72,10 @@ def test_cell_table_by_search_or_counts_equals_the_linear_fill(device):
         wp.launch(k.cell_ranges, n, inputs=[w, n, p.key_count])
         linear = w.cell_start.numpy().copy()
         w.cell_start.zero_()
-        wp.launch(k.cell_ranges_search, p.key_count + 1, inputs=[w, n])
-        searched = w.cell_start.numpy().copy()
         w.cell_start.zero_()
         wp.launch(k.count_keys, n, inputs=[w])
         wp.utils.array_scan(w.cell_start, w.cell_start, inclusive=False)
         counted = w.cell_start.numpy()
-    assert np.array_equal(linear, searched) and np.array_equal(linear, counted)
+    assert np.array_equal(linear, counted)
     assert linear[p.cell_count] == model.fluid_count and linear[-1] == n
     assert np.all(np.diff(linear) >= 0)
