@@ -73,3 +73,20 @@ def test_collapsing_step_trips_the_timestep_bound(tmp_path):
     attrs, message = failing_run(tmp_path, scene)
     assert attrs["reason"] == "timestep" and attrs["step"] <= 2
     assert "stable step fell" in message
+
+
+def test_timestep_bound_is_relative_to_the_viscous_step_where_that_rules():
+    """Couette flow at dx = 25 um: the viscous step (0.125 C h^2 / nu = 3.3e-5 s) is 2000 times
+    below the acoustic C h / c0, and the run must not be stopped for it (it was, at step 0)."""
+    from warpsph.cli import build_scene
+    from warpsph.model import build_model
+    from warpsph.solver import Solver
+
+    scene = build_scene("couette_2d", [], dx=2.5e-5, t_end=0.002)
+    model = build_model(scene)
+    acoustic = scene.cfl * model.constants["smoothing_length"] / model.constants["sound_speed"]
+    assert model.constants["dt_viscous"] < 1e-3 * acoustic
+    solver = Solver(model)
+    solver.prepare()
+    solver.advance_to(0.002)
+    assert not solver.halted and solver.steps > 50

@@ -241,7 +241,8 @@ def build_model(scene: Scene) -> Model:
         "monitor_density_deviation": scene.monitor_density,
         "monitor_wall_gap": scene.monitor_wall_gap * dx,
         "monitor_lost": int(scene.monitor_lost_fraction * len(fluid_pts)),
-        "monitor_dt_floor": scene.monitor_dt_ratio * scene.cfl * h / c0,
+        # of the nominal step: acoustic C h / c0, or the viscous step where that is smaller
+        "monitor_dt_floor": scene.monitor_dt_ratio * min(scene.cfl * h / c0, dt_viscous),
     }
     features = Features(
         dim=dim,

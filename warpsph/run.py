@@ -219,10 +219,12 @@ def diagnosis(failure: dict, scene: Scene, model, stats: dict) -> str:
             f"the tank; if they were thrown out, lower cfl or raise q1"
         )
     else:
-        nominal = scene.cfl * model.constants["smoothing_length"] / c0
+        acoustic = scene.cfl * model.constants["smoothing_length"] / c0
+        nominal = min(acoustic, model.constants["dt_viscous"])
+        kind = "C h / c0" if nominal == acoustic else "viscous step"
         text = (
             f"the stable step fell to {value:.3g} s, {value / nominal:.2g} of the nominal "
-            f"C h / c0 = {nominal:.3g} s (monitor_dt_ratio = {scene.monitor_dt_ratio}; {speed}): "
+            f"{kind} = {nominal:.3g} s (monitor_dt_ratio = {scene.monitor_dt_ratio}; {speed}): "
             f"a particle accelerates without bound (a pressure spike or a collapsing pair): "
             f"raise q1/q2, or refine dx"
         )

@@ -294,7 +294,8 @@ class Scene:
     Health monitor (checked on the device every step; the run stops with a diagnosis past any
     bound): monitor_density: max |rho/rho0 - 1|; monitor_wall_gap: min distance of a fluid
     particle to a wall particle, in dx; monitor_lost_fraction: max fraction of the fluid that
-    may leave the domain; monitor_dt_ratio: min stable step over the nominal C h / c0.
+    may leave the domain; monitor_dt_ratio: min stable step over the nominal one (C h / c0, or
+    the viscous step 0.125 C h^2 / nu where smaller).
     """
 
     dim: int = 2
