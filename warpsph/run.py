@@ -18,6 +18,7 @@ from .solver import SimulationError, Solver
 class RunResult:
     path: str | None
     device: str
+    threads: int
     particles: int
     fluid_particles: int
     steps: int
@@ -32,7 +33,8 @@ class RunResult:
     def summary_line(self) -> str:
         return (
             f"{self.particles} particles ({self.fluid_particles} fluid), {self.steps} steps to "
-            f"t = {self.final_time:.4g} s in {self.wall_seconds:.2f} s on {self.device} "
+            f"t = {self.final_time:.4g} s in {self.wall_seconds:.2f} s on {self.device}"
+            f"{f' ({self.threads} threads)' if self.threads > 1 else ''} "
             f"(+{self.compile_seconds:.1f} s compile): "
             f"{self.particle_steps_per_second:.3g} particle-steps/s"
         )
@@ -123,7 +125,7 @@ def run(
                 solver.device,
                 model.particle_count,
                 solver.series_columns(),
-                metadata or {},
+                {"threads": solver.threads, **(metadata or {})},
             )
             recorder.write_frame(frame_attrs(solver), solver.fields())
     progress = Progress(solver.time, scene.end_time, model.particle_count, enabled=not quiet)
@@ -165,6 +167,7 @@ def run(
         result = RunResult(
             path=str(out) if out is not None else None,
             device=solver.device,
+            threads=solver.threads,
             particles=model.particle_count,
             fluid_particles=model.fluid_count,
             steps=steps,

@@ -87,11 +87,16 @@ _default_threads = [None]
 _pools: dict = {}
 
 
-def set_default_threads(threads: int | None) -> None:
-    """CPU threads of every later Solver that is not given ``threads`` (None: all cores)."""
+def _checked_threads(threads):
     if threads is not None and not (isinstance(threads, int) and 1 <= threads <= 256):
         raise ValueError(f"--threads={threads!r}: allowed an integer in [1, 256]")
-    _default_threads[0] = threads
+    return threads
+
+
+def set_default_threads(threads: int | None) -> None:
+    """CPU threads of every later Solver that is not given ``threads`` (None: every core, at
+    most one per PARTICLES_PER_THREAD particles)."""
+    _default_threads[0] = _checked_threads(threads)
 
 
 def _pool(workers: int) -> ThreadPoolExecutor:
@@ -139,12 +144,9 @@ class Solver:
         self.reduction_slots = reduction_slots
         self.model = model
         self.device = resolve_device(device)
+        threads = _checked_threads(threads) or _default_threads[0]
         if threads is None:
-            threads = _default_threads[0] or min(
-                available_cores(), max(1, model.particle_count // PARTICLES_PER_THREAD)
-            )
-        if not (isinstance(threads, int) and 1 <= threads <= 256):
-            raise ValueError(f"--threads={threads!r}: allowed an integer in [1, 256]")
+            threads = min(available_cores(), max(1, model.particle_count // PARTICLES_PER_THREAD))
         self.threads = threads if self.device == "cpu" else 1
         self.use_graph = use_graph
         features = model.features
