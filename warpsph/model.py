@@ -182,7 +182,10 @@ def build_model(scene: Scene) -> Model:
         n = int(math.floor(size[k] * reach / (2.0 * h) + 1e-9))
         if periodic[k]:
             require(
-                n >= 2 * reach + 1, "periodic", periodic, f"axis {k} at least 3 support radii long"
+                n >= 2 * reach + 1,
+                "periodic",
+                periodic,
+                f"axis {k} at least {(2 * reach + 1) / reach:g} support radii long",
             )
         counts.append(max(n, 1))
     cells = (*counts, *([1] * (3 - dim)))
