@@ -169,14 +169,42 @@ def make_integration_kernels(features):
                         w.block_force[k] = w.block_force[k] + pair_force
                         arm = s.x[i] - w.body_origin[b]
                         w.block_torque[k] = w.block_torque[k] + torque(arm, pair_force)
-        w.block_min_dt[block] = min_dt
-        w.block_max_speed[block] = max_speed
-        w.block_max_density_deviation[block] = max_deviation
-        w.block_nonfinite[block] = nonfinite
-        w.block_lost[block] = lost
-        w.block_worst_index[block] = worst
-        w.block_min_gap[block] = min_gap
-        w.block_gap_index[block] = gap_index
+        store_slot(
+            w, block, min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index
+        )
+
+    @wp.func
+    def store_slot(
+        w: Scratch,
+        slot: int,
+        min_dt: real,
+        max_speed: real,
+        max_deviation: real,
+        worst: int,
+        nonfinite: int,
+        lost: int,
+        min_gap: real,
+        gap_index: int,
+    ):
+        """Write one reduction slot (what ``reduce_slots`` reads)."""
+        w.block_min_dt[slot] = min_dt
+        w.block_max_speed[slot] = max_speed
+        w.block_max_density_deviation[slot] = max_deviation
+        w.block_nonfinite[slot] = nonfinite
+        w.block_lost[slot] = lost
+        w.block_worst_index[slot] = worst
+        w.block_min_gap[slot] = min_gap
+        w.block_gap_index[slot] = gap_index
+
+    @wp.func
+    def sum_forces(w: Scratch, p: Params, body: int, first: int, count: int, stride: int):
+        """Force and torque on recorded body ``body``, summed over slots first, first + stride..."""
+        total = vec()
+        turning = moment()
+        for k in range(first, count, stride):
+            total = total + w.block_force[k * p.force_body_count + body]
+            turning = turning + w.block_torque[k * p.force_body_count + body]
+        return total, turning
 
     @wp.func
     def reduce_slots(w: Scratch, first: int, count: int, stride: int):
@@ -220,21 +248,12 @@ def make_integration_kernels(features):
         )
         if wp.static(forces):
             for f in range(p.force_body_count):
-                total = vec()
-                turning = moment()
-                for k in range(t, count, slots):
-                    total = total + w.block_force[k * p.force_body_count + f]
-                    turning = turning + w.block_torque[k * p.force_body_count + f]
+                total, turning = sum_forces(w, p, f, t, count, slots)
                 w.block_force[t * p.force_body_count + f] = total
                 w.block_torque[t * p.force_body_count + f] = turning
-        w.block_min_dt[t] = min_dt
-        w.block_max_speed[t] = max_speed
-        w.block_max_density_deviation[t] = max_deviation
-        w.block_nonfinite[t] = nonfinite
-        w.block_lost[t] = lost
-        w.block_worst_index[t] = worst
-        w.block_min_gap[t] = min_gap
-        w.block_gap_index[t] = gap_index
+        store_slot(
+            w, t, min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index
+        )
 
     @wp.func
     def choose_step(clock: wp.array(dtype=wp.float64), counters: wp.array(dtype=wp.int32)):
@@ -277,11 +296,7 @@ def make_integration_kernels(features):
                 w.series_time[row] = t_new
                 width = wp.static(dim + torque_columns)
                 for f in range(p.force_body_count):
-                    total = vec()
-                    turning = moment()
-                    for k in range(slots):
-                        total = total + w.block_force[k * p.force_body_count + f]
-                        turning = turning + w.block_torque[k * p.force_body_count + f]
+                    total, turning = sum_forces(w, p, f, 0, slots, 1)
                     column = (row * p.force_body_count + f) * width
                     for a in range(wp.static(dim)):
                         w.series_force[column + a] = wp.float64(total[a])
