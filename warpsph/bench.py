@@ -16,16 +16,14 @@ count to dx, within ~5 %).
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import resource
 import time
-from pathlib import Path
 
 import numpy as np
 
 from .scene import SceneError
+from .tables import write_results
 
 COLUMN = 0.05715
 CASES = ("dam_break_2d", "dam_break_3d")
@@ -153,15 +151,5 @@ def run_bench(
                 f"{row['device_bytes_per_particle']:.0f} B/particle"
             )
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "bench.json").write_text(json.dumps(rows, indent=2) + "\n")
-        columns = sorted(
-            {k for r in rows for k in r},
-            key=lambda k: list(rows[0]).index(k) if k in rows[0] else len(rows[0]),
-        )
-        with open(out / "bench.csv", "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=columns)
-            writer.writeheader()
-            writer.writerows(rows)
+        write_results(out, "bench", rows, rows)
     return rows

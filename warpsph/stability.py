@@ -12,12 +12,9 @@ pressure, the fluid volume and the particle positions. ``size`` scales the resol
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -25,6 +22,7 @@ from .geometry import Box, Sphere, Tank
 from .model import build_model
 from .scene import ArtificialViscosity, Fluid, Murnaghan, Scene, SceneError
 from .solver import Solver
+from .tables import write_results
 
 G = 9.81
 COLUMN = 0.05715  # a [m], the Martin & Moyce column
@@ -311,15 +309,7 @@ def run_suite(names=None, size="default", out=None, device="cpu", echo=print) ->
                     f"{row['max_displacement_dx']:.3g} dx"
                 )
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "stability.json").write_text(json.dumps(result, indent=2) + "\n")
-        if result["cases"]:
-            with open(out / "stability.csv", "w", newline="") as handle:
-                writer = csv.DictWriter(handle, fieldnames=list(result["cases"][0]))
-                writer.writeheader()
-                writer.writerows(result["cases"])
-        result["files"] = [str(out / "stability.json"), str(out / "stability.csv")]
+        result["files"] = [str(p) for p in write_results(out, "stability", result, result["cases"])]
     return result
 
 
