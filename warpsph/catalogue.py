@@ -41,6 +41,7 @@ import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
+from .case import case_title, is_case_file, read_case
 from .errors import SceneError, require
 from .formulations import DEFAULT_FORMULATION, FORMULATIONS, use_formulation
 from .scene import Scene
@@ -86,12 +87,12 @@ def scenario_names() -> list:
 
 
 def is_scene_file(value) -> bool:
-    """Whether ``value`` names a scene file rather than a built-in scenario: a path ending in
-    .py, or an existing file (a built-in name wins)."""
+    """Whether ``value`` names a scene file (or a case file) rather than a built-in scenario: a
+    path ending in .py or .toml, or an existing file (a built-in name wins)."""
     text = str(value)
     if text in scenario_names():
         return False
-    return text.endswith(".py") or Path(text).is_file()
+    return text.endswith(".py") or is_case_file(text) or Path(text).is_file()
 
 
 def scenario_label(value) -> str:
@@ -105,6 +106,11 @@ def load_scenario(value):
     names = scenario_names()
     if text in names:
         return importlib.import_module(f"warpsph.scenarios.{text}")
+    if is_case_file(text):
+        raise SceneError(
+            f"scenario={text!r}: a case file (.toml) has no build() or report(); allowed here "
+            f"a scenario ({', '.join(names)}) or a scene file (.py)"
+        )
     if not is_scene_file(text):
         raise SceneError(
             f"scenario={text!r}: allowed {', '.join(names)}, or a scene file (.py) that defines "
@@ -253,6 +259,8 @@ def scenario_options(value) -> list:
     """Every build() option of scenario (or scene file) ``value``, as ``Option``s: name,
     default, type, and the unit, meaning and allowed values of its entry in the ``Args:``
     section of build()'s docstring ("" where the docstring has no ``Args:`` section)."""
+    if is_case_file(value):
+        return []  # a case has no build() options: --set takes the scene keys
     module = load_scenario(value)
     label = str(value)
     parameters = _parameters(module)
@@ -302,7 +310,10 @@ def build_scene(
     set applied last. The formulation preset (``formulation=`` among ``sets``, else
     ``formulations.DEFAULT_FORMULATION``) is applied to the built scene before the other scene
     sets, and build() options it overrides (``PRESET_KEYS``) are applied again after it: an
-    explicit value wins over the preset."""
+    explicit value wins over the preset. A case file (.toml, ``warpsph.case``) is read instead of
+    built; its ``sets`` are scene sets (a ``formulation=`` among them first)."""
+    if is_case_file(name):
+        return _build_case(name, sets, dx, t_end, precision)
     module = load_scenario(name)
     parameters = {p.name: p for p in _parameters(module)}
     takes_any = any(
@@ -385,6 +396,27 @@ def build_scene(
         raise _blamed(error, build_args, context) from None
 
 
+def _build_case(path, sets: list, dx, t_end, precision) -> Scene:
+    """The validated Scene of case file ``path`` with ``--set`` ``sets`` (scene keys; the
+    preset first), ``dx``, ``t_end`` and ``precision`` applied."""
+    scene = read_case(path)
+    pairs = []
+    for item in sets:
+        if "=" not in item:
+            raise SceneError(f"--set {item!r}: allowed key=value")
+        pairs.append(item.split("=", 1))
+    pairs.sort(key=lambda pair: pair[0] != "formulation")  # the preset, then what it sets
+    if dx is not None:
+        pairs.append(("dx", str(dx)))
+    if t_end is not None:
+        pairs.append(("end_time", str(t_end)))
+    if precision is not None:
+        pairs.append(("precision", precision))
+    for key, text in pairs:
+        scene.set(key, text)
+    return scene.validate()
+
+
 _NUMBER = r"(-?(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?)"
 _BOUND = re.compile(rf"^(>=|>|<=|<) ?{_NUMBER}(?![\w.])")
 _RANGE = re.compile(rf"^a number in ([\[(]){_NUMBER}, ?{_NUMBER}([\])])")
@@ -431,7 +463,9 @@ def _blamed(error: SceneError, build_args: dict, context: str) -> SceneError:
 
 
 def summary_line(value) -> str:
-    """The first line of the scenario's docstring (what it is)."""
+    """The first line of the scenario's docstring (what it is); of a case file, its title."""
+    if is_case_file(value):
+        return case_title(value)
     lines = (load_scenario(value).__doc__ or "").strip().splitlines()
     return lines[0] if lines else ""
 
@@ -464,6 +498,13 @@ def describe(value) -> str:
         f"formulation=NAME, {' or '.join(FORMULATIONS)}; ls-dyna is the scenario's scheme as "
         f"written; the values below are under {DEFAULT_FORMULATION})"
     )
+    if is_case_file(value):
+        name = scene.formulation.name if scene is not None else "?"
+        preset = (
+            f"formulation = {name} (the case's: a [formulation] table is taken as written; "
+            f"without one, or with formulation = NAME, the preset is applied and the values "
+            f"the case states win; --set formulation=NAME applies a preset)"
+        )
     lines += ["", *textwrap.wrap(preset, 100, subsequent_indent="  ", break_on_hyphens=False)]
     lines += ["", "scene options (--set KEY=VALUE, every scene; the value in this scenario):"]
     for key in Scene.SETTABLE:
