@@ -195,13 +195,13 @@ def test_unstable_run_exits_1_and_keeps_the_frames(tmp_path, monkeypatch, capsys
 
     original = run_module.Solver.advance_to
 
-    def poisoned(self, target, should_stop=None):
+    def poisoned(self, target, should_stop=None, on_batch=None):
         if target > 0.015:  # after the first frame: one fluid particle's velocity becomes NaN
             state = self.states[self.current]
             v = state.v.numpy()
             v[np.flatnonzero(state.body.numpy() == FLUID)[0]] = np.nan
             state.v.assign(v)
-        return original(self, target, should_stop)
+        return original(self, target, should_stop, on_batch)
 
     monkeypatch.setattr(run_module.Solver, "advance_to", poisoned)
     argv = "run hydrostatic_tank --dx 0.05 --t-end 0.05 --quiet --set output_interval=0.01"

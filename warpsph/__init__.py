@@ -4,6 +4,10 @@ import warp as _wp
 
 _wp.config.log_level = _wp.LOG_WARNING
 
+from . import _warp_init  # noqa: E402
+
+_warp_init.init()  # (≈ 0.05 s; keeps Warp's "no CUDA driver" line off a CPU-only machine)
+
 from ._version import __version__  # noqa: E402
 from .errors import OutputError, RunStopped, SceneError, SimulationError  # noqa: E402
 from .geometry import Box, Plate, SolidBox, Sphere, Tank  # noqa: E402

@@ -600,9 +600,18 @@ def _check_overlap(fluid_pts: np.ndarray, wall_pts: np.ndarray, dx: float) -> No
     """Fail if a fluid particle sits on a wall particle (closer than dx/2)."""
     if len(wall_pts) == 0:
         return
-    keys = {tuple(k) for k in np.floor(wall_pts / dx).astype(np.int64)}
-    fluid_keys = np.floor(fluid_pts / dx).astype(np.int64)
-    hits = [i for i, k in enumerate(map(tuple, fluid_keys)) if k in keys]
+    wall_cells = np.floor(wall_pts / dx).astype(np.int64)
+    fluid_cells = np.floor(fluid_pts / dx).astype(np.int64)
+    lo = np.minimum(wall_cells.min(axis=0), fluid_cells.min(axis=0))
+    extent = np.maximum(wall_cells.max(axis=0), fluid_cells.max(axis=0)) - lo + 1
+
+    def linear(cells):  # one integer per cell (the same cell, the same number)
+        index = np.zeros(len(cells), dtype=np.int64)
+        for axis in range(cells.shape[1]):
+            index = index * extent[axis] + (cells[:, axis] - lo[axis])
+        return index
+
+    hits = np.flatnonzero(np.isin(linear(fluid_cells), linear(wall_cells)))
     for i in hits:
         near = np.linalg.norm(wall_pts - fluid_pts[i], axis=1).min()
         if near < 0.5 * dx:

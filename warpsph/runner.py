@@ -48,13 +48,18 @@ class Simulation:
         use_graph: bool = True,
         restart: dict | None = None,
         model=None,
+        announce_phases: bool = False,
     ):
         self.scene = scene
         self.model = build_model(scene) if model is None else model
-        self.solver = Solver(
-            self.model, device=device, use_graph=use_graph, restart=restart, threads=threads
-        )
-        self.compile_seconds = self.solver.prepare()
+        quiet = not announce_phases
+        count = f"{self.model.particle_count:,}".replace(",", " ")
+        with announce(f"allocating {count} particles on {device}", quiet):
+            self.solver = Solver(
+                self.model, device=device, use_graph=use_graph, restart=restart, threads=threads
+            )
+        with announce("compiling kernels (first run of this feature set only; cached)", quiet):
+            self.compile_seconds = self.solver.prepare()
 
     @property
     def device(self) -> str:
@@ -135,13 +140,20 @@ class RunResult:
 
 
 class Progress:
-    """One status line on stderr: simulated time, dt, particle-steps/s and ETA."""
+    """One status line on stderr: simulated time, dt, particle-steps/s and ETA, from the device
+    clock after every batch of steps (``Solver.advance_to``: a batch lasts at most 0.5 s), so
+    a terminal sees it move at least once a second wherever one step takes less than that; a
+    stream that is not a terminal (a batch job's log) gets a line every ``LOG_SECONDS``."""
+
+    TERMINAL_SECONDS = 0.25
+    LOG_SECONDS = 10.0
 
     def __init__(
-        self, start_time: float, end_time: float, particles: int, stream=sys.stderr, enabled=True
+        self, start_time: float, end_time: float, particles: int, stream=None, enabled=True
     ):
         self.start_time, self.end_time, self.particles = start_time, end_time, particles
-        self.stream, self.enabled = stream, enabled
+        self.stream = sys.stderr if stream is None else stream  # (a RunLog's tee, if installed)
+        self.enabled = enabled
         self.start = time.perf_counter()
         self.interactive = enabled and hasattr(stream, "isatty") and stream.isatty()
         self.last_print = -math.inf
@@ -150,8 +162,9 @@ class Progress:
         if not self.enabled:
             return
         now = time.perf_counter()
-        if not self.interactive and now - self.last_print < 10.0 and t < self.end_time:
-            return  # a log file gets a line every 10 s, a terminal every frame
+        wait = self.TERMINAL_SECONDS if self.interactive else self.LOG_SECONDS
+        if now - self.last_print < wait and t < self.end_time:
+            return
         self.last_print = now
         elapsed = now - self.start
         rate = self.particles * steps / elapsed if elapsed > 0 else 0.0
@@ -171,6 +184,40 @@ class Progress:
         if self.interactive:
             self.stream.write("\n")
             self.stream.flush()
+
+
+ANNOUNCE_AFTER = 0.5
+"""Seconds a set-up phase runs before ``announce`` says what it is doing."""
+
+
+@contextlib.contextmanager
+def announce(what: str, quiet: bool = False, stream=None):
+    """Say ``what`` on stderr if the block takes longer than ``ANNOUNCE_AFTER`` (a timer
+    thread), and how long it took once done; nothing for a fast block (a cached compile)."""
+    if quiet:
+        yield
+        return
+    import threading
+
+    stream = sys.stderr if stream is None else stream
+    start = time.perf_counter()
+    shown = threading.Event()
+
+    def tell():
+        shown.set()
+        stream.write(f"{what} ...\n")
+        stream.flush()
+
+    timer = threading.Timer(ANNOUNCE_AFTER, tell)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if shown.is_set():
+            stream.write(f"{what}: done in {time.perf_counter() - start:.1f} s\n")
+            stream.flush()
 
 
 def output_times(scene: Scene, start: float = 0.0) -> list:
@@ -198,6 +245,7 @@ def run(
     source: str | Path | None = None,
     stop=None,
     force: bool = False,
+    log=None,
 ) -> RunResult:
     """Run ``scene`` to its end time; with ``out``, write what ``warpsph run`` writes: the run
     file ``out`` (.h5), CSV copies of its force and probe series (``RUN_force.csv``,
@@ -216,17 +264,26 @@ def run(
     anything is compiled or written). ``stop``: a callable polled between batches of steps;
     when it returns a signal number the run stops there, records that state as its last frame,
     the summary, CSVs and XDMF, and raises ``RunStopped``. ``force``: run even where the
-    estimated output exceeds the free disk space.
+    estimated output exceeds the free disk space. ``log``: True writes everything the run
+    prints to ``RUN.log`` beside ``out`` too (appended; ``warpsph run`` does, and adds the
+    report); a ``runlog.RunLog`` already installed is opened there instead.
     Raises ``SimulationError`` (after keeping every frame already written) if the run goes
     non-finite or the health monitor stops it, ``OutputError`` if the disk fills (every
     committed frame stays readable).
     """
     appending = restart and source is None
     lock = None
+    own_log = None
     if out is not None:
         out = Path(out)
         check_output(out, appending, overwrite)
         lock = RunLock(out).acquire()  # before the file is created, truncated or appended to
+        if log is True:
+            from .runlog import RunLog
+
+            own_log = log = RunLog().__enter__()
+        if log:
+            log.open(out)
     try:
         if source is not None:
             source = Path(source)
@@ -236,14 +293,17 @@ def run(
                 str(source),
                 "a run file no run is writing now (wait for it to finish)",
             )
-        model = build_model(scene)
+        with announce("generating particles", quiet):
+            model = build_model(scene)
         _warn_dense_output(scene, model)
         frame = None
         if restart or source is not None:
             frame = checked_frame(source if source is not None else out, model)
         if out is not None:
             check_space(out, scene, frame is not None, force)
-        simulation = Simulation(scene, device, threads, use_graph, frame, model=model)
+        simulation = Simulation(
+            scene, device, threads, use_graph, frame, model=model, announce_phases=not quiet
+        )
         model = simulation.model
         recorder = None
         try:
@@ -269,6 +329,8 @@ def run(
     finally:
         if lock is not None:
             lock.release()
+        if own_log is not None:
+            own_log.__exit__(None, None, None)
 
 
 class OutputWarning(UserWarning):
@@ -468,8 +530,14 @@ def _advance(simulation: Simulation, recorder, out, quiet: bool, stop=None) -> R
     ended = None  # why the run ended early, for the summary: a signal's name, "output error"
     start = time.perf_counter()
     try:
+
+        def on_batch(t: float, dt: float) -> None:
+            steps = simulation.steps - first_step
+            if steps > 0 and t < scene.end_time:  # (the end: the update after the last frame)
+                progress.update(t, dt, steps)
+
         for target in output_times(scene, simulation.time):
-            reached = simulation.solver.advance_to(target, stop)
+            reached = simulation.solver.advance_to(target, stop, on_batch if not quiet else None)
             stats = simulation.statistics()
             if recorder is not None:
                 for (group, name), rows in simulation.take_series().items():

@@ -65,6 +65,8 @@ MODEL_FIELDS = ("plate_normal", "plate_offset")
 frame leaves them out; every other state array is what a restart needs."""
 
 SERIES_CAPACITY = 4096
+BATCH_SECONDS = 0.5
+"""Wall time of one batch of step replays between two host reads of the clock, at most."""
 """Steps between two host reads at most (rows of the on-device force series buffer)."""
 
 
@@ -102,7 +104,12 @@ def resolve_device(name: str | None, option: str = "--device") -> str:
         name = "cuda:0"
     available = [str(d) for d in wp.get_devices()]
     if name not in available:
-        raise SceneError(f"{option}={name!r}: allowed {' or '.join(available)} on this machine")
+        from ._warp_init import CUDA_DRIVER_MISSING
+
+        why = " (no NVIDIA CUDA driver found)" if CUDA_DRIVER_MISSING and "cuda" in name else ""
+        raise SceneError(
+            f"{option}={name!r}: allowed {' or '.join(available)} on this machine{why}"
+        )
     return name
 
 
@@ -131,6 +138,7 @@ class Solver:
         for verification, as ``use_graph``. ``threads``: CPU threads of the pair passes (None:
         every core but at least PARTICLES_PER_THREAD particles per thread; 1 on a GPU)."""
         self.reduction_slots = reduction_slots
+        self._step_seconds = 0.0  # wall time per replayed step, measured (advance_to)
         self.model = model
         self.device = resolve_device(device)
         threads = _checked_threads(threads)
@@ -402,16 +410,25 @@ class Solver:
         self.compile_seconds = time.perf_counter() - start
         return self.compile_seconds
 
-    def advance_to(self, target: float, should_stop=None) -> bool:
+    def advance_to(self, target: float, should_stop=None, on_batch=None) -> bool:
         """Step until the simulated time equals ``target`` exactly (or the run halts). With
         ``should_stop`` (a callable), also return early, at a step boundary, once it returns
-        true (checked after every batch of steps). Returns whether ``target`` was reached."""
+        true (checked after every batch of steps). ``on_batch(t, dt)``: called after every
+        batch with the device clock's time and step [s] (the progress line). A batch lasts at
+        most ``BATCH_SECONDS`` of wall time (from the last batch's time per step), so both come
+        at least that often where a step is shorter. Returns whether ``target`` was reached."""
         with wp.ScopedDevice(self.device):
             wp.launch(self.kernels.set_target, 1, inputs=[self.clock, self.counters, float(target)])
+            replayed, started = 0, time.perf_counter()
             while True:  # one host read of clock and counters per batch of replays
                 clock, counters = self.clock.numpy(), self.counters.numpy()
+                now = time.perf_counter()
+                if replayed:
+                    self._step_seconds = (now - started) / replayed
                 self._drain_series(counters)
                 t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
+                if on_batch is not None:
+                    on_batch(float(t), float(dt))
                 if t >= target or counters[HALTED]:
                     return bool(t >= target)
                 if should_stop is not None and should_stop():
@@ -419,7 +436,11 @@ class Solver:
                 # a few replays past the target cost little (an idle step only re-sorts sorted
                 # keys) and save a second host round trip when dt shrinks on the way
                 estimate = 1 if dt <= 0.0 else math.ceil(1.05 * (target - t) / max(dt, stable)) + 1
-                self._replay(int(min(estimate, SERIES_CAPACITY - 1)))
+                count = min(estimate, SERIES_CAPACITY - 1)
+                if self._step_seconds > 0.0:  # (the batch split changes no result)
+                    count = min(count, max(1, int(BATCH_SECONDS / self._step_seconds)))
+                replayed, started = int(count), time.perf_counter()
+                self._replay(replayed)
 
     def _drain_series(self, counters: np.ndarray) -> None:
         """Copy the on-device force and probe rows to the host and rewind the buffers."""
