@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene, SolidBox, Translate
+from warpsph.metrics import Metric
 
 WIDTH = 1.0e-3  # L [m]
 NU = 1.0e-6  # [m^2/s]
@@ -42,6 +43,15 @@ def channel(dx: float, end_time: float, body_force: float, plate_speed: float, m
         SolidBox((0.0, WIDTH), (WIDTH, WIDTH + depth), hollow=False), name="upper", motion=motion
     )
     return scene
+
+
+METRICS = {
+    "linf_max": Metric(
+        "L-inf error / u_max, worst frame", "rel", "the series solution", 0.03, "validation README"
+    ),
+    "linf_steady": Metric("L-inf error / u_max, last frame", "rel", "the series solution"),
+}
+"""What the report's figures are judged against (``warpsph.metrics``)."""
 
 
 def report(path, exact, speed_scale: float, title: str, figures: bool) -> dict:

@@ -33,6 +33,10 @@ def exact(y, t):
     return couette_startup(y, t, PLATE_SPEED, channel.NU, channel.WIDTH)
 
 
+METRICS = channel.METRICS
+"""What the report's figures are judged against (``warpsph.metrics``)."""
+
+
 def report(path, figures: bool = True) -> dict:
     """L_inf / v0 of the velocity profile at each reference time and at steady state."""
     return channel.report(path, exact, PLATE_SPEED, "start-up Couette flow", figures)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from warpsph import Box, Fluid, Scene, Tank
+from warpsph.metrics import Metric
 
 COLUMN_WIDTH = 0.05715  # a [m]
 G = 9.81
@@ -94,6 +95,28 @@ offset of the experiment's release, which the speed does not see)."""
 
 MAX_LAG_T = 0.5
 """Largest delay of the experiment's clock tried when aligning the fronts, in T units."""
+
+
+METRICS = {
+    "front_speed_rel_error": Metric(
+        "front speed dZ/dT, 1.4 <= T <= 2.5",
+        "rel",
+        "Martin & Moyce Table 2: {front_speed_experiment:.4g}; computed {front_speed:.4g}",
+        0.05,
+        "docs/accuracy.md",
+    ),
+    "front_aligned_max_rel_error": Metric(
+        "front Z(T) after the clock delay, worst point",
+        "rel",
+        "Table 2, delayed {front_lag_T:.3g} in T",
+        0.10,
+        "validation README",
+    ),
+    "front_max_rel_error": Metric("front Z(T), raw clock, worst point", "rel", "Table 2"),
+    "height_max_rel_error": Metric("column height H(tau), worst point", "rel", "Table 6"),
+    "below_ritter": Metric("front behind Ritter's Z = 1 + 2T", "", "the analytic bound"),
+}
+"""What the report's figures are judged against (``warpsph.metrics``)."""
 
 
 def report(path, figures: bool = True) -> dict:

@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from warpsph import Box, Fluid, PressureProbe, Scene, Tank, WallPressureProbe
+from warpsph.metrics import Metric
 
 H = 0.3  # water column height [m]
 COLUMN_LENGTH = 0.6  # [m]
@@ -229,6 +230,41 @@ def sensor_series(path) -> dict:
             series = run.series(f"sensor{n}_{kind}", group="probes")
             out[kind, n] = (series.t * math.sqrt(g / H), series["p"] / scale)
     return out
+
+
+METRICS = {
+    "wall_sensor2_mean_P": Metric(
+        "sensor 2 mean P, 3.5 <= T <= 5.5 (wall probe)",
+        "",
+        "experiment median {exp_sensor2_mean_P:.3g}",
+        (0.47, 0.70),
+        "validation README (the percentile band)",
+    ),
+    "wall_sensor2_peak_rel_error": Metric(
+        "sensor 2 first peak, raw, 2 <= T <= 3.5",
+        "rel",
+        "median {exp_sensor2_peak_P:.3g}; computed {wall_sensor2_peak_P:.3g}",
+        0.20,
+        "validation README",
+    ),
+    "wall_sensor2_smoothed_peak_P": Metric(
+        "sensor 2 first peak, 10 ms mean",
+        "",
+        "median, same filter {exp_sensor2_smoothed_peak_P:.3g}",
+    ),
+    "onset_error": Metric(
+        "onset T, worst of sensors 1-4 (wall probe)",
+        "",
+        "the experiment's onsets",
+        0.05,
+        "validation README",
+    ),
+    "wall_sensor1_mean_rel_error": Metric("sensor 1 mean P", "rel", "the digitised curve"),
+    "wall_sensor3_mean_rel_error": Metric("sensor 3 mean P", "rel", "the digitised curve"),
+    "wall_sensor4_mean_rel_error": Metric("sensor 4 mean P", "rel", "the digitised curve"),
+}
+"""What the report's figures are judged against (``warpsph.metrics``); P = p / (rho0 g H),
+T = t sqrt(g / H)."""
 
 
 def report(path, figures: bool = True) -> dict:

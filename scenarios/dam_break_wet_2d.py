@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from warpsph import Box, Fluid, Plate, Scene, Tank, Translate
+from warpsph.metrics import Metric
 
 RESERVOIR_LENGTH = 0.38
 RESERVOIR_DEPTH = 0.15
@@ -164,6 +165,40 @@ def fitted_speed(times, positions, window) -> tuple[float, float, int]:
     residual = x - (slope * t + intercept)
     error = np.sqrt(residual @ residual / (n - 2) / np.sum((t - t.mean()) ** 2))
     return float(slope), float(error), n
+
+
+METRICS = {
+    "bore_speed_rel_error": Metric(
+        "bore speed, fitted over 0.4-1.0 s",
+        "rel",
+        "Stoker {bore_speed_stoker:.4g} m/s at the lattice depths; computed {bore_speed:.4g}"
+        " ± {bore_speed_stderr:.2g} m/s",
+        0.10,
+        "docs/accuracy.md",
+    ),
+    "front_speed_rel_error": Metric(
+        "front speed over the photographs",
+        "rel",
+        "experiment {front_speed_experiment:.4g} m/s; computed {front_speed:.4g} m/s",
+        0.10,
+        "docs/accuracy.md",
+    ),
+    "surface_rms_max_m": Metric(
+        "surface RMS, 0.38 <= x <= 1.04 m, worst snapshot",
+        "m",
+        "the photographs' outlines",
+        0.015,
+        "docs/accuracy.md",
+    ),
+    "front_max_abs_error_m": Metric("front position, worst snapshot", "m", "the photographs"),
+    "front_aligned_max_abs_error_m": Metric(
+        "front position after the clock delay, worst snapshot",
+        "m",
+        "the photographs, delayed {front_lag_s:.3g} s",
+    ),
+}
+"""What the report's figures are judged against (``warpsph.metrics``); the front and surface
+figures exist for bed_depth = 0.038 m, the case with digitised outlines."""
 
 
 def report(path, figures: bool = True) -> dict:

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from warpsph import Fluid, Scene, Sphere, StagnationFlow
+from warpsph.metrics import Metric
 
 RADIUS = 1.0
 RATE = 100.0  # A0 [1/s]
@@ -71,6 +72,17 @@ def semi_axes(path):
         rows.append((frame.time, *np.abs(x).max(axis=0)))
     t, a, b = np.array(rows).T
     return t, RADIUS * a / a[0], RADIUS * b / b[0]
+
+
+METRICS = {
+    "a_rel_error": Metric(
+        "semi-axis a at the end", "rel", "Monaghan's ODE {a_exact:.4g} m", 0.02, "validation README"
+    ),
+    "b_rel_error": Metric(
+        "semi-axis b at the end", "rel", "Monaghan's ODE {b_exact:.4g} m", 0.02, "validation README"
+    ),
+}
+"""What the report's figures are judged against (``warpsph.metrics``)."""
 
 
 def report(path, figures: bool = True) -> dict:

@@ -13,6 +13,7 @@ from warpsph import (
     VelocityProbe,
     WaveGauge,
 )
+from warpsph.metrics import Metric
 
 
 def build(
@@ -60,6 +61,25 @@ STUDY = {
     "errors": ("pressure_max_rel_error", "wall_pressure_rel_error", "kinetic_energy_ratio"),
 }
 """Default ladder and error metrics of ``warpsph study hydrostatic_tank`` (2D; 3D: --set dim=3)."""
+
+
+METRICS = {
+    "pressure_max_rel_error": Metric(
+        "fluid pressure, worst of 8 depth bins",
+        "rel",
+        "rho0 g (H - z), mean over the second half",
+        0.02,
+        "validation README",
+    ),
+    "wall_pressure_rel_error": Metric(
+        "bottom wall pressure", "rel", "rho0 g H", 0.02, "validation README"
+    ),
+    "kinetic_energy_ratio": Metric(
+        "kinetic energy at the end", "", "the column's potential energy M g H / 2"
+    ),
+    "lost": Metric("particles through a wall or out", "", "none", 0, "validation README"),
+}
+"""What the report's figures are judged against (``warpsph.metrics``)."""
 
 
 def report(path, figures: bool = True) -> dict:

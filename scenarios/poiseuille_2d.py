@@ -34,6 +34,10 @@ def exact(y, t):
     return poiseuille_startup(y, t, FORCE, channel.NU, channel.WIDTH)
 
 
+METRICS = channel.METRICS
+"""What the report's figures are judged against (``warpsph.metrics``)."""
+
+
 def report(path, figures: bool = True) -> dict:
     """L_inf / u_max of the velocity profile at each reference time and at steady state."""
     return channel.report(path, exact, U_MAX, "start-up Poiseuille flow", figures)

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from warpsph import ArtificialViscosity, Box, Fluid, Murnaghan, Scene, TaylorGreen
+from warpsph.metrics import Metric
 
 STUDY = {
     "dx": (1 / 25, 1 / 50, 1 / 75, 1 / 100),
@@ -81,6 +82,17 @@ def decay(path):
         speed2 = np.sum(v * v, axis=1)
         rows.append((frame.time, math.sqrt(speed2.max()), 0.5 * mass * speed2.sum()))
     return np.array(rows).T, scene
+
+
+METRICS = {
+    "decay_rate_rel_error": Metric(
+        "decay rate of |u|max", "rel", "exact {decay_rate_exact:.4g} 1/s", 0.05, "validation README"
+    ),
+    "kinetic_energy_rel_error": Metric(
+        "KE(t_end) / KE0", "rel", "exact {kinetic_energy_ratio_exact:.4g}"
+    ),
+}
+"""What the report's figures are judged against (``warpsph.metrics``)."""
 
 
 def report(path, figures: bool = True) -> dict:

@@ -38,7 +38,8 @@ def test_wet_bed_gate_front_and_report(tmp_path, capsys):
         ]
     )
     assert code == 0
-    assert "front_max_abs_error_m" in capsys.readouterr().out
+    printed = capsys.readouterr().out  # each judged figure with its reference and target
+    assert "front position, worst snapshot" in printed and "(vs the photographs)" in printed
     metrics = json.loads((tmp_path / "dam_break_wet_2d_metrics.json").read_text())
     assert metrics["bore_speed_window_s"] == [0.2, 0.55]  # a run too short for the formed bore
     run_file = tmp_path / "dam_break_wet_2d.h5"

@@ -18,7 +18,10 @@ def run_case(tmp_path, name, sets=(), dx=None, t_end=None):
     scene = build_scene(name, list(sets), dx=dx, t_end=t_end)
     path = tmp_path / f"{name}.h5"
     run(scene, out=path, quiet=True)
-    return load_scenario(name).report(path, figures=False)
+    module = load_scenario(name)
+    metrics = module.report(path, figures=False)
+    assert set(module.METRICS) <= set(metrics)  # every figure it describes, it reports
+    return metrics
 
 
 @pytest.mark.parametrize(
