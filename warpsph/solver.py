@@ -427,8 +427,8 @@ class Solver:
                     self._step_seconds = (now - started) / replayed
                 self._drain_series(counters)
                 t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
-                if on_batch is not None:
-                    on_batch(float(t), float(dt))
+                if on_batch is not None:  # (dt is 0 once the target is hit: the stable one)
+                    on_batch(float(t), float(dt if dt > 0.0 else stable))
                 if t >= target or counters[HALTED]:
                     return bool(t >= target)
                 if should_stop is not None and should_stop():
