@@ -86,7 +86,7 @@ class RunLog:
         far."""
         import warp as wp
 
-        from . import __version__
+        from ._version import __version__
 
         self.path = log_path(run_file)
         try:

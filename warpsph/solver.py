@@ -45,6 +45,7 @@ from .kernels.types import (
     STATISTICS,
     STEP,
     TABLES,
+    TARGET,
     TIME,
     scalar_types,
     state_fields,
@@ -139,6 +140,7 @@ class Solver:
         every core but at least PARTICLES_PER_THREAD particles per thread; 1 on a GPU)."""
         self.reduction_slots = reduction_slots
         self._step_seconds = 0.0  # wall time per replayed step, measured (advance_to)
+        self._clock_step = (0.0, 0.0)  # (dt, stable dt) [s] at the last clock read
         self.model = model
         self.device = resolve_device(device)
         threads = _checked_threads(threads)
@@ -413,34 +415,58 @@ class Solver:
     def advance_to(self, target: float, should_stop=None, on_batch=None) -> bool:
         """Step until the simulated time equals ``target`` exactly (or the run halts). With
         ``should_stop`` (a callable), also return early, at a step boundary, once it returns
-        true (checked after every batch of steps). ``on_batch(t, dt)``: called after every
-        batch with the device clock's time and step [s] (the progress line). A batch lasts at
-        most ``BATCH_SECONDS`` of wall time (from the last batch's time per step), so both come
-        at least that often where a step is shorter. Returns whether ``target`` was reached."""
+        true (checked after every chunk of steps). ``on_batch(t, dt)``: called after every
+        chunk with the device clock's time and step [s] (the progress line). A chunk lasts at
+        most ``BATCH_SECONDS`` of wall time (from the last chunk's time per step), so both come
+        at least that often where a step is shorter. Returns whether ``target`` was reached.
+
+        The replays of a batch are the steps to the target estimated from dt, plus a few: idle
+        ones once the clock is at the target. An idle step re-sorts the state by the cells of
+        its current positions (the step moved them after its sort), so it changes the particle
+        order and with it the rounding of later sums: how many there are must follow from the
+        state alone, never from the machine's speed. So a batch's count is this estimate, and
+        the wall-time limit only cuts it into chunks."""
         with wp.ScopedDevice(self.device):
             wp.launch(self.kernels.set_target, 1, inputs=[self.clock, self.counters, float(target)])
-            replayed, started = 0, time.perf_counter()
+            chunk, started = 0, 0.0
             while True:  # one host read of clock and counters per batch of replays
-                clock, counters = self.clock.numpy(), self.counters.numpy()
-                now = time.perf_counter()
-                if replayed:
-                    self._step_seconds = (now - started) / replayed
-                self._drain_series(counters)
-                t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
-                if on_batch is not None:  # (dt is 0 once the target is hit: the stable one)
-                    on_batch(float(t), float(dt if dt > 0.0 else stable))
-                if t >= target or counters[HALTED]:
-                    return bool(t >= target)
-                if should_stop is not None and should_stop():
-                    return False
-                # a few replays past the target cost little (an idle step only re-sorts sorted
-                # keys) and save a second host round trip when dt shrinks on the way
+                stop, t = self._read_clock(chunk, started, should_stop, on_batch)
+                if stop is not None:
+                    return stop
+                dt, stable = self._clock_step
                 estimate = 1 if dt <= 0.0 else math.ceil(1.05 * (target - t) / max(dt, stable)) + 1
-                count = min(estimate, SERIES_CAPACITY - 1)
-                if self._step_seconds > 0.0:  # (the batch split changes no result)
-                    count = min(count, max(1, int(BATCH_SECONDS / self._step_seconds)))
-                replayed, started = int(count), time.perf_counter()
-                self._replay(replayed)
+                left = int(min(estimate, SERIES_CAPACITY - 1))
+                while left > 0:
+                    chunk = left
+                    if self._step_seconds > 0.0:
+                        chunk = min(left, max(1, int(BATCH_SECONDS / self._step_seconds)))
+                    started = time.perf_counter()
+                    self._replay(chunk)
+                    left -= chunk
+                    if left > 0:  # the progress line and a stop between chunks
+                        stop, t = self._read_clock(chunk, started, should_stop, on_batch, target)
+                        if stop is not None:
+                            return stop
+                        chunk = 0
+
+    def _read_clock(self, chunk, started, should_stop, on_batch, target=None):
+        """Read the clock and counters (waiting for the device), time the last ``chunk``
+        replays, drain the series, report progress; (whether the target was reached, or None
+        to go on; the time [s])."""
+        clock, counters = self.clock.numpy(), self.counters.numpy()
+        if chunk:
+            self._step_seconds = (time.perf_counter() - started) / chunk
+        self._drain_series(counters)
+        t, dt, stable = clock[TIME], clock[DT], clock[DT_STABLE]
+        self._clock_step = (dt, stable)
+        if on_batch is not None:  # (dt is 0 once the target is hit: the stable one)
+            on_batch(float(t), float(dt if dt > 0.0 else stable))
+        reached = t >= clock[TARGET]
+        if counters[HALTED] or (target is None and reached):
+            return bool(reached), t
+        if should_stop is not None and should_stop():
+            return False, t
+        return None, t
 
     def _drain_series(self, counters: np.ndarray) -> None:
         """Copy the on-device force and probe rows to the host and rewind the buffers."""
