@@ -4,7 +4,9 @@ Tank 1.6 x 0.61 x 0.75 m (x along the flow, y across, z up), water 0.4 x 0.61 x 
 gate at x = 0.4 m removed at t = 0, a wet bed ``bed_depth`` deep downstream (0.01 m; it needs
 dx <= bed_depth to hold a particle layer, so coarser runs have a dry bed), a 0.12 x 0.12 m
 column through the full height at x in [0.90, 1.02], y in [0.25, 0.37]. Tank and column are
-boundary particles (Adami); the force of the fluid on the column is recorded every step.
+boundary particles (Adami); the force of the fluid on the column is recorded every step. The
+column may come from a triangle-mesh file instead (``column_stl``): ``builtin-stl`` loads the
+shipped ``data/column.stl`` (the same column as a mesh: the same particles, the same force).
 Q1 = 0.5 (quadratic artificial viscosity), the formulation's advice for violent, impact-like
 flows. The health monitor's wall-gap check is off (monitor_wall_gap = 0): at every dx from 0.03
 to 0.01 m, with Q1 = 0.05, 0.2 or 0.5, it stops the run between t = 0.31 and 0.62 s with a fluid
@@ -21,12 +23,19 @@ from pathlib import Path
 import numpy as np
 
 from warpsph import Box, Fluid, Scene, SolidBox, Tank
+from warpsph.errors import require
+from warpsph.geometry import Mesh
+from warpsph.metrics import Metric
 
 TANK = (1.6, 0.61, 0.75)
 WATER = (0.4, 0.61, 0.3)
 COLUMN_LO = (0.90, 0.25)
 COLUMN_HI = (1.02, 0.37)
 G = 9.81
+COLUMN_STL = Path(__file__).parent / "data" / "column.stl"
+"""The column as a closed mesh, 0.12 x 0.12 x 0.75 m from the origin (ASCII STL)."""
+BUILTIN_STL = "builtin-stl"
+"""``column_stl`` value that selects ``COLUMN_STL``."""
 DATA = "column_impact_yeh_petroff"
 ONSET_FORCE = 2.0
 """Force [N] whose first crossing marks the impact onset, computed and measured alike."""
@@ -41,6 +50,7 @@ def build(
     tank_height: float = TANK[2],
     q1: float = 0.5,
     q2: float = 0.0,
+    column_stl: str = "",
 ) -> Scene:
     """The tank, the water behind the gate (removed at t = 0), the wet bed around the column, and
     the column, whose force is recorded.
@@ -50,10 +60,16 @@ def build(
         bed_depth [m]: depth of the still water downstream of the gate. Allowed: >= 0; a bed only
             where >= dx (coarser: dry).
         end_time [s]: simulated time. Allowed: > 0 (the measurements cover 0 to 2 s).
-        tank_height [m]: height of the tank walls and of the column. Allowed: > 0.3 (above the
-            water).
+        tank_height [m]: height of the tank walls and of the built-in column (a mesh column
+            keeps its own). Allowed: > 0.3 (above the water).
         q1: quadratic artificial viscosity Q1 (Monaghan's beta). Allowed: a number in [0, 10].
         q2: linear artificial viscosity Q2 (Monaghan's alpha). Allowed: a number in [0, 10].
+        column_stl: the column from a closed triangle-mesh file (STL, OBJ, PLY, ... in metres,
+            z up; needs trimesh: pip install -e ".[mesh]"), hollow like the built-in one, its
+            bounding box's lower corner placed at the column's (0.90, 0.25, 0) m, its own height;
+            the wet bed leaves out its bounding box. builtin-stl: the shipped data/column.stl,
+            the built-in column as a mesh (the same particles). Allowed: "" (the built-in box),
+            builtin-stl, or a mesh file's path.
     """
     water = Fluid.water(max_speed=2.5 * (G * WATER[2]) ** 0.5, q1=q1, q2=q2)
     scene = Scene(
@@ -65,10 +81,21 @@ def build(
         monitor_wall_gap=0.0,
     )
     width = math.floor(TANK[1] / dx + 1e-6) * dx  # the tank's inside on its lattice
+    if column_stl:
+        file = COLUMN_STL if column_stl == BUILTIN_STL else Path(column_stl).expanduser()
+        require(
+            file.is_file(),
+            "column_stl",
+            column_stl,
+            f'"" (the built-in box), {BUILTIN_STL}, or an existing mesh file',
+        )
+        column = Mesh.placed(file, (*COLUMN_LO, 0.0), hollow=True)
+        (x0, y0, _), (x1, y1, _) = column.lo, column.hi
+    else:
+        column = SolidBox((*COLUMN_LO, 0.0), (*COLUMN_HI, tank_height))
+        (x0, y0), (x1, y1) = COLUMN_LO, COLUMN_HI
     scene.add_fluid(water, Box((0.0, 0.0, 0.0), (WATER[0], width, WATER[2])))
     if bed_depth >= dx:
-        x0, x1 = COLUMN_LO[0], COLUMN_HI[0]
-        y0, y1 = COLUMN_LO[1], COLUMN_HI[1]
         length = math.floor(TANK[0] / dx + 1e-6) * dx
         for lo, hi in (  # the bed around the column
             ((WATER[0], 0.0), (x0, width)),
@@ -78,11 +105,7 @@ def build(
         ):
             scene.add_fluid(water, Box((*lo, 0.0), (*hi, bed_depth)))
     scene.add_walls(Tank((0.0, 0.0, 0.0), (TANK[0], TANK[1], tank_height)), name="tank")
-    scene.add_wall(
-        SolidBox((*COLUMN_LO, 0.0), (*COLUMN_HI, tank_height)),
-        name="column",
-        record_force=True,
-    )
+    scene.add_wall(column, name="column", record_force=True)
     return scene
 
 
@@ -156,6 +179,46 @@ def computed_force(path):
     t = series["t"]
     force = np.column_stack([series[c] for c in ("Fx", "Fy", "Fz")])
     return t, force[:, 0], np.linalg.norm(force, axis=1)
+
+
+METRICS = {
+    "peak_rel_error": Metric(
+        "peak streamwise force",
+        "rel",
+        "measured {peak_N_experiment:.3g} N; computed {peak_N:.3g} N",
+        0.20,
+        "validation README",
+    ),
+    "plateau_early_rel_error": Metric(
+        "plateau 0.5-0.8 s",
+        "rel",
+        "measured {plateau_early_N_experiment:.3g} N; computed {plateau_early_N:.3g} N",
+        0.15,
+        "validation README",
+    ),
+    "plateau_late_rel_error": Metric(
+        "plateau 0.8-1.1 s",
+        "rel",
+        "measured {plateau_late_N_experiment:.3g} N; computed {plateau_late_N:.3g} N",
+        0.15,
+        "validation README",
+    ),
+    "peak_time_error_s": Metric(
+        "peak time after onset alignment",
+        "s",
+        "measured {peak_t_experiment:.3g} s",
+        0.03,
+        "validation README",
+    ),
+    "minimum_time_error_s": Metric(
+        "negative lobe time",
+        "s",
+        "measured {minimum_t_experiment:.3g} s",
+        0.03,
+        "validation README",
+    ),
+}
+"""What the report's figures are judged against (``warpsph.metrics``)."""
 
 
 def report(path, figures: bool = True, bin_width: float = 0.02) -> dict:

@@ -130,3 +130,28 @@ def test_a_run_file_is_not_a_scene(tmp_path, capsys):
     assert main(["show", str(case)]) == 0
     shown = capsys.readouterr().out
     assert shown.startswith("c: a small tank") and "dx                     0.05" in shown
+
+
+def test_a_case_names_its_mesh_files_from_its_own_folder(tmp_path, monkeypatch):
+    trimesh = pytest.importorskip("trimesh")
+    folder = tmp_path / "case"
+    folder.mkdir()
+    trimesh.creation.icosphere(subdivisions=2, radius=0.1).export(folder / "drop.stl")
+    (folder / "drop.toml").write_text(
+        "dim = 3\ndx = 0.025\nend_time = 0.01\noutput_interval = 0.01\n"
+        "gravity = [0.0, 0.0, -9.81]\n"
+        "[[fluids]]\n[fluids.fluid.eos]\nmax_speed = 2.0\n"
+        '[fluids.shape]\ntype = "Mesh"\npath = "drop.stl"\noffset = [0.2, 0.2, 0.2]\n'
+        '[[bodies]]\nname = "tank"\n[bodies.shape]\ntype = "Tank"\n'
+        "lo = [0.0, 0.0, 0.0]\nhi = [0.4, 0.4, 0.4]\n"
+    )
+    monkeypatch.chdir(tmp_path)  # not the case's folder
+    scene = build_scene(folder / "drop.toml", [])
+    mesh = scene.fluids[0].shape
+    assert mesh.path == str(folder / "drop.stl") and len(mesh.sha256) == 64
+    from warpsph import run
+
+    result = run(scene, out=tmp_path / "drop.h5", quiet=True)
+    # a ball of radius 0.1 m on the dx = 0.025 m lattice: about 4/3 pi r^3 / dx^3 = 268 particles
+    assert abs(result.fluid_particles * 0.025**3 / (4 / 3 * np.pi * 0.1**3) - 1) < 0.15
+    assert result.steps > 0

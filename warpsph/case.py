@@ -62,6 +62,9 @@ UNITS = {
     "torque_origin": "m",
     "point": "m",
     "position": "m",
+    "scale": "m per file unit",
+    "offset": "m",
+    "section": "m",
 }
 """Units written as comments beside the keys of a printed case (SI)."""
 
@@ -108,9 +111,10 @@ def _field_class(cls, f: dataclasses.Field):
     return None
 
 
-def _decode(value, where: str, cls=None, source: str = "case"):
+def _decode(value, where: str, cls=None, source: str = "case", base=None):
     """An option object (or plain value) from TOML ``value`` at option path ``where``; ``cls``:
-    the class the schema implies (None: the table names it with ``type``)."""
+    the class the schema implies (None: the table names it with ``type``); ``base``: the
+    folder a relative mesh file is named from (the case file's)."""
     types = _types()
     if isinstance(value, dict):
         name = value.get("type")
@@ -145,23 +149,27 @@ def _decode(value, where: str, cls=None, source: str = "case"):
             inner = _join(where, key)
             if key in LIST_ITEMS and isinstance(item, list):
                 kwargs[key] = [
-                    _decode(entry, f"{inner}[{k}]", types[LIST_ITEMS[key]], source)
+                    _decode(entry, f"{inner}[{k}]", types[LIST_ITEMS[key]], source, base)
                     for k, entry in enumerate(item)
                 ]
             elif isinstance(item, list) and key == "probes":
                 kwargs[key] = [
-                    _decode(entry, f"{inner}[{k}]", None, source) for k, entry in enumerate(item)
+                    _decode(entry, f"{inner}[{k}]", None, source, base)
+                    for k, entry in enumerate(item)
                 ]
             elif key == "formulation" and isinstance(item, str):
                 kwargs[key] = item  # a preset name: applied by read_case
             else:
-                kwargs[key] = _decode(item, inner, _field_class(cls, fields[key]), source)
+                kwargs[key] = _decode(item, inner, _field_class(cls, fields[key]), source, base)
+        mesh_file = kwargs.get("path") if cls.__name__ == "Mesh" else None
+        if isinstance(mesh_file, str) and base is not None:
+            kwargs["path"] = str(Path(base) / Path(mesh_file).expanduser())  # (absolute: kept)
         try:
             return cls(**kwargs)
         except TypeError as error:
             raise SceneError(f"{source}: {where or cls.__name__}: {error}") from None
     if isinstance(value, list):
-        return tuple(_decode(v, where, None, source) for v in value)
+        return tuple(_decode(v, where, None, source, base) for v in value)
     return value
 
 
@@ -182,9 +190,10 @@ def _kinds_for(where: str) -> str:
     return "its class name"
 
 
-def scene_from_toml(text: str, source: str = "case"):
+def scene_from_toml(text: str, source: str = "case", base=None):
     """The (unvalidated) Scene a case text describes, its preset applied; one-line
-    ``SceneError`` naming ``source`` and the key on a malformed case."""
+    ``SceneError`` naming ``source`` and the key on a malformed case. ``base``: the folder
+    relative mesh files are named from (None: the current one)."""
     from .formulations import use_formulation
     from .scene import Scene
 
@@ -194,7 +203,7 @@ def scene_from_toml(text: str, source: str = "case"):
         raise SceneError(f"{source}: not valid TOML ({error})") from None
     if table.get("type", "Scene") != "Scene":
         raise SceneError(f"{source}: type={table['type']!r}: allowed 'Scene' (or no type)")
-    scene = _decode(table, "", Scene, source)
+    scene = _decode(table, "", Scene, source, base)
     for key in ("fluids", "bodies", "probes"):
         setattr(scene, key, list(getattr(scene, key)))
     if isinstance(scene.formulation, dict) or dataclasses.is_dataclass(scene.formulation):
@@ -204,7 +213,7 @@ def scene_from_toml(text: str, source: str = "case"):
     from .options import Formulation
 
     preset = scene.formulation if isinstance(scene.formulation, str) else DEFAULT_FORMULATION
-    written = _decode(table, "", Scene, source)  # the values as written, for the overlay
+    written = _decode(table, "", Scene, source, base)  # the values as written, for the overlay
     scene.formulation = Formulation()
     try:
         use_formulation(scene, preset)
@@ -242,7 +251,7 @@ def read_case(path):
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise SceneError(f"case={str(path)!r}: cannot be read ({error})") from None
-    return scene_from_toml(text, path.name)
+    return scene_from_toml(text, path.name, path.resolve().parent)
 
 
 # -- writing --------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SceneError, require
-from .geometry import Box, Sphere, Tank
+from .geometry import Box, Mesh, Tank
 from .kernels.eos import density_of_pressure_host
 from .kernels.smoothing import kernel_normalisation
 from .kernels.types import FLUID, PARAMS, PROBE_KINDS
@@ -111,7 +111,8 @@ def estimate_particles(scene: Scene) -> int:
         size = np.asarray(shape.hi, dtype=np.float64) - np.asarray(shape.lo, dtype=np.float64)
         cells = size / scene.dx
         total += float(np.prod(cells + 2 * layers + 1))
-        if isinstance(shape, Tank):  # a shell: the inside holds no wall particles
+        container = isinstance(shape, Mesh) and shape.side == "outside"
+        if isinstance(shape, Tank) or container:  # a shell: its inside holds no wall particles
             total -= float(np.prod(np.maximum(cells - 1, 0)))
     return int(total)
 
@@ -174,13 +175,7 @@ def build_model(scene: Scene) -> Model:
 
     fluid_parts, density_parts, velocity_parts = [], [], []
     for k, block in enumerate(scene.fluids):
-        require(
-            isinstance(block.shape, (Box, Sphere)),
-            f"fluids[{k}].shape",
-            type(block.shape).__name__,
-            "Box or Sphere",
-        )
-        pts = block.shape.points(dx, layers)
+        pts = block.shape.points(dx, layers)  # (FluidBlock.validate checked the shape's kind)
         require(
             len(pts) > 0,
             f"fluids[{k}].shape",
@@ -564,14 +559,18 @@ def _check_geometry(scene: Scene, fluid_parts: list, wall_parts: list, dx: float
                 scene.fluids[j].shape,
                 f"a block clear of fluids[{k}] ({common} particles of the two coincide)",
             )
-    tanks = [b.shape for b in scene.bodies if isinstance(b.shape, Tank)]
+    tanks = [  # (a mesh container by its bounding box: the warning is a hint, not a check)
+        b.shape
+        for b in scene.bodies
+        if isinstance(b.shape, Tank) or (isinstance(b.shape, Mesh) and b.shape.side == "outside")
+    ]
     if tanks:
         fluid = np.concatenate(fluid_parts)
         inside = np.zeros(len(fluid), dtype=bool)
         for tank in tanks:
             lo, hi = np.asarray(tank.lo, float), np.asarray(tank.hi, float)
             within = np.all((fluid >= lo) & (fluid <= hi), axis=1)
-            if tank.open_top:  # an open tank holds what is above its rim too
+            if getattr(tank, "open_top", False):  # an open tank holds what is above its rim
                 within |= np.all((fluid[:, :-1] >= lo[:-1]) & (fluid[:, :-1] <= hi[:-1]), axis=1)
             inside |= within
         outside = int(np.count_nonzero(~inside))

@@ -22,7 +22,7 @@ from typing import ClassVar
 import numpy as np
 
 from .errors import SceneError, require
-from .geometry import SHAPES, Box, Shape, Sphere
+from .geometry import SHAPES, Box, Mesh, Shape, Sphere
 from .kernels.smoothing import DEFAULT_SMOOTHING_RATIO, KERNELS
 from .options import (
     OPTION_TYPES,
@@ -308,8 +308,9 @@ class Expansion:
 
 FLOWS = (TaylorGreen, StagnationFlow, Expansion)
 
-FLUID_SHAPES = (Box, Sphere)
-"""Shapes a fluid block may have (the others are wall shells and plates)."""
+FLUID_SHAPES = (Box, Sphere, Mesh)
+"""Shapes a fluid block may have (the others are wall shells and plates; a Mesh filled: its
+inside, not hollow)."""
 
 
 @dataclass
@@ -344,8 +345,15 @@ class FluidBlock:
             isinstance(self.shape, FLUID_SHAPES),
             path(prefix, "shape"),
             type(self.shape).__name__,
-            "Box or Sphere",
+            " or ".join(cls.__name__ for cls in FLUID_SHAPES),
         )
+        if isinstance(self.shape, Mesh):
+            require(
+                self.shape.side == "inside" and not self.shape.hollow,
+                path(prefix, "shape.side"),
+                f"{self.shape.side} (hollow={self.shape.hollow})",
+                "inside with hollow=False for a fluid volume (the mesh's inside, filled)",
+            )
         if isinstance(self.velocity, FLOWS):
             self.velocity.validate(path(prefix, "velocity"), scene)
         elif self.velocity is not None:
