@@ -17,7 +17,8 @@ def test_dry_dam_break_front_and_column(tmp_path, capsys):
     a = scenario.COLUMN_WIDTH
     code = main(["run", "dam_break_dry_2d", "--dx", str(a / 20), "--quiet", "--out", str(tmp_path)])
     assert code == 0
-    assert "front_max_rel_error" in capsys.readouterr().out
+    printed = capsys.readouterr().out  # each judged figure with its reference and target
+    assert "front Z(T), raw clock, worst point" in printed and "target |·| ≤ 5 %" in printed
     metrics = json.loads((tmp_path / "dam_break_dry_2d_metrics.json").read_text())
     assert metrics["below_ritter"]
     table2 = scenario.read_data("martin_moyce1952_table2_front_n2.csv")

@@ -37,9 +37,9 @@ def test_vtk_export_reads_back(wet_bed_run, tmp_path):
         assert mesh.n_points == len(data["id"])
         assert np.array_equal(mesh.point_data["id"], np.arange(mesh.n_points))
         assert np.allclose(mesh.points[:, :2], data["x"])
-        assert np.allclose(mesh.point_data["pressure"], data["p"])
-        assert np.allclose(mesh.point_data["velocity"][:, :2], data["v"])
-        assert np.array_equal(mesh.point_data["kind"], data["body"])
+        assert np.allclose(mesh.point_data["p"], data["p"])
+        assert np.allclose(mesh.point_data["v"][:, :2], data["v"])
+        assert np.array_equal(mesh.point_data["body"], data["body"])
 
 
 def test_xdmf_sidecar_opens_the_hdf5_file(wet_bed_run):
@@ -55,14 +55,14 @@ def test_xdmf_sidecar_opens_the_hdf5_file(wet_bed_run):
     times = info.Get(vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS())
     run = RunFile(wet_bed_run)
     assert list(times) == pytest.approx(list(run.times))
-    last = run.frame(-1).fields()
+    last = run.frame(-1).by_id()  # (the XDMF presents the particles in id order)
     reader.UpdateTimeStep(times[-1])
     grid = pv.wrap(reader.GetOutputDataObject(0))
     if isinstance(grid, pv.MultiBlock):
         grid = grid[0]
     assert grid.n_points == last["x"].shape[0]
     assert np.allclose(grid.points[:, :2], last["x"])
-    assert np.allclose(grid.point_data["pressure"], last["p"])
+    assert np.allclose(grid.point_data["p"], last["p"])
     assert np.array_equal(grid.point_data["id"], last["id"])
 
 
@@ -156,16 +156,17 @@ def test_restart_continues_bit_for_bit(tmp_path, scenario, dx, fields):
                 assert np.array_equal(ours, theirs, equal_nan=True), name
 
 
-@pytest.mark.parametrize(
-    "command", [[], ["run"], ["list"], ["export"], ["render"], ["plot"], ["study"]]
-)
+COMMANDS = ("run", "list", "export", "probe", "force", "render", "plot", "surface", "study")
+
+
+@pytest.mark.parametrize("command", [[]] + [[name] for name in COMMANDS])
 def test_help_is_complete(command):
     done = subprocess.run(
         [sys.executable, "-m", "warpsph.cli", *command, "--help"], capture_output=True, text=True
     )
     assert done.returncode == 0 and done.stdout.startswith("usage: warpsph")
     if not command:
-        for sub in ("run", "list", "export", "render", "plot", "study"):
+        for sub in COMMANDS:
             assert sub in done.stdout
     if command == ["run"]:
         for option in (

@@ -9,9 +9,13 @@ from . import _warp_init  # noqa: E402
 _warp_init.init()  # (≈ 0.05 s; keeps Warp's "no CUDA driver" line off a CPU-only machine)
 
 from ._version import __version__  # noqa: E402
+from .case import case_text, read_case, write_case  # noqa: E402
 from .errors import OutputError, RunStopped, SceneError, SimulationError  # noqa: E402
-from .geometry import Box, Plate, SolidBox, Sphere, Tank  # noqa: E402
+from .geometry import Box, Mesh, Plate, SolidBox, Sphere, Tank  # noqa: E402
 from .kernels.types import FLUID, LOST  # noqa: E402
+from .measure import body_force, probe, write_force, write_probe  # noqa: E402
+from .metrics import Metric  # noqa: E402
+from .post import movie  # noqa: E402
 from .runfile import RunFile  # noqa: E402
 from .runner import run  # noqa: E402
 from .scene import (  # noqa: E402
@@ -28,6 +32,7 @@ from .scene import (  # noqa: E402
     WallPressureProbe,
     WaveGauge,
 )
+from .surface import surface  # noqa: E402
 
 __all__ = [
     "ArtificialViscosity",
@@ -36,6 +41,8 @@ __all__ = [
     "FLUID",
     "LOST",
     "Fluid",
+    "Mesh",
+    "Metric",
     "Murnaghan",
     "OutputError",
     "Plate",
@@ -55,5 +62,14 @@ __all__ = [
     "WallPressureProbe",
     "WaveGauge",
     "__version__",
+    "body_force",
+    "case_text",
+    "movie",
+    "probe",
+    "read_case",
     "run",
+    "surface",
+    "write_case",
+    "write_force",
+    "write_probe",
 ]

@@ -1,5 +1,5 @@
-"""Command line: ``warpsph run | show | list | export | render | plot | study | stability |
-bench``.
+"""Command line: ``warpsph run | show | list | export | probe | force | render | plot | surface |
+study | stability | bench``.
 
 Exit codes: 0 success, 1 run failure (the run went unstable, or the disk filled), 2 usage error
 (bad option), 130 / 143 stopped by SIGINT / SIGTERM (the state at the stop is the last frame).
@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ._version import __version__
+from .case import is_case_file
 from .catalogue import (
     build_scene,
     describe,
@@ -133,6 +134,13 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="launch kernels one by one instead of replaying captured graphs",
     )
+    run.add_argument(
+        "--print-case",
+        action="store_true",
+        help="print the TOML case of what would run (the scenario or case with its --set, "
+        "--dx, --t-end; or of a run file: `warpsph run RUN.h5 --print-case`) and exit "
+        "without running; `> case.toml` keeps it for `warpsph run case.toml`",
+    )
 
     show = sub.add_parser(
         "show",
@@ -157,49 +165,147 @@ def _parser() -> argparse.ArgumentParser:
         help="write ParaView files of a run file",
         epilog=EPILOG,
         description="Write one .vtp per frame and a .pvd collection (--vtk) and/or an XDMF "
-        "sidecar that lets ParaView open the HDF5 file itself (--xdmf).",
+        "sidecar that lets ParaView (its 'XDMF Reader') open the HDF5 file itself (--xdmf; "
+        "with FILE.xdmf.h5, each frame's particle-id order). Both present the particles in "
+        "id order (point k is particle k at every time), points x [m], and the arrays under "
+        "the run file's names: v [m/s], a [m/s^2], rho [kg/m^3], p [Pa], id, body (-1 fluid, "
+        "-2 lost, k the k-th body).",
     )
     export.add_argument("file", help="run file (.h5)")
     export.add_argument("--vtk", action="store_true", help="write .vtp frames and a .pvd")
     export.add_argument("--xdmf", action="store_true", help="write FILE.xdmf next to FILE")
     export.add_argument("--out", help="folder for the VTK files (default: FILE without .h5)")
+    export.add_argument(
+        "--fields",
+        metavar="NAME,...",
+        help="the arrays to write, comma-separated, e.g. p,v (default: v,a,rho,p,id,body; any "
+        "array the frames store, e.g. rho_back; x, the points, is always written)",
+    )
+    export.add_argument(
+        "--only",
+        metavar="fluid|walls|BODY",
+        help="only the fluid particles, the walls (every body) or one body by name; the files "
+        "get _ONLY after the run's name (NAME_fluid.pvd, NAME_fluid.xdmf)",
+    )
+
+    probe = sub.add_parser(
+        "probe",
+        help="probe a finished run at points: p, v or rho on every frame",
+        epilog=EPILOG,
+        description="Interpolate the pressure, velocity or density from the fluid particles "
+        "at points, on every frame (or the frames nearest --times), as the in-run probes do: "
+        "f = sum V_j f_j W / sum V_j W over the fluid within 2h, V_j = m / rho_j, p_j = p(rho_j) "
+        "of the EOS, NaN where dry. Writes RUN_probe_NAME.csv (t [s] and a column per point and "
+        "component, units in the header) and RUN_probe_NAME.png.",
+    )
+    probe.add_argument("file", help="run file (.h5)")
+    probe.add_argument(
+        "--point",
+        action="append",
+        required=True,
+        metavar="X,Y[,Z]",
+        help="a probe point [m], comma-separated, dim numbers (repeatable); a negative first "
+        "coordinate as --point=-0.1,0.2",
+    )
+    probe.add_argument(
+        "--field",
+        default="p",
+        choices=("p", "v", "rho"),
+        help="p: pressure [Pa] (default), v: velocity [m/s], rho: density [kg/m^3]",
+    )
+    probe.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        metavar="T",
+        help="simulated times [s] (the nearest frames; default every frame)",
+    )
+    probe.add_argument("--out", help="folder (default: the run file's folder)")
+    probe.add_argument("--name", help="NAME in RUN_probe_NAME.csv / .png (default: the field)")
+
+    force = sub.add_parser(
+        "force",
+        help="the force of the fluid on a body, from every frame",
+        epilog=EPILOG,
+        description="Sum the pair forces the momentum equation applies between the fluid and "
+        "a body's particles (pressure with the walls' Adami pressure, artificial viscosity where "
+        "the scene applies it at walls, laminar viscosity where the fluid has one: the recorded "
+        "record_force series' terms) on every frame (or the frames nearest --times), and the "
+        "torque about --origin. Writes RUN_force_BODY.csv (t [s], Fx, Fy[, Fz] [N], Mx, My, Mz "
+        "[N m]; 2D: per unit depth, [N/m] and Mz [N m/m]) and RUN_force_BODY.png (forces and "
+        "torques on separate axes).",
+    )
+    force.add_argument("file", help="run file (.h5)")
+    force.add_argument("--body", required=True, help="the body's name (RunFile.body_names)")
+    force.add_argument(
+        "--origin",
+        metavar="X,Y[,Z]",
+        help="torque origin [m] (default: the body's torque_origin, else the centroid of its "
+        "particles at t = 0, as in the run); a negative first coordinate as --origin=-0.1,0",
+    )
+    force.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        metavar="T",
+        help="simulated times [s] (the nearest frames; default every frame)",
+    )
+    force.add_argument("--out", help="folder (default: the run file's folder)")
 
     render = sub.add_parser(
         "render",
-        help="PNG snapshots of a run file",
+        help="PNG snapshots or a movie (.mp4, .gif) of a run file",
         epilog=EPILOG,
         description="PNG snapshots (off-screen), particles coloured by a field, with colour bar "
-        "and time: 2D as points, 3D as a point cloud.",
+        "and time: 2D as points (walls grey) on equal axes [m], 3D as spheres (walls "
+        "translucent grey) with x, y, z axes [m]; written as OUT/NAME_view_FIELD_tT.png. With "
+        "--movie FILE: one animation of every frame (or --times) instead, with one colour "
+        "range and one view for all its frames (.mp4 needs imageio-ffmpeg, .gif imageio: "
+        "pip install 'warpsph[movie]').",
     )
     render.add_argument("file", help="run file (.h5)")
     render.add_argument(
         "--field",
         default="pressure",
         choices=("pressure", "density", "velocity"),
-        help="colour field",
+        help="colour field: pressure [Pa], density [kg/m^3] or velocity (its magnitude) [m/s]",
     )
     render.add_argument(
         "--times",
         type=float,
         nargs="+",
         metavar="T",
-        help="simulated times [s] (nearest frames; default six over the run)",
+        help="simulated times [s] (nearest frames; default six over the run, with --movie "
+        "every frame)",
     )
     render.add_argument(
         "--range",
         type=float,
         nargs=2,
         metavar=("MIN", "MAX"),
-        help="colour range (default 1st..99th percentile of the fluid)",
+        help="colour range in the field's unit (default the 1st..99th percentile of the fluid "
+        "over the frames shown)",
     )
     render.add_argument(
         "--window",
         type=float,
         nargs=4,
         metavar=("XMIN", "XMAX", "YMIN", "YMAX"),
-        help="2D: the region to show [m] (default: all particles)",
+        help="2D: the region to show [m] (default: all particles; with --movie, of every frame)",
     )
-    render.add_argument("--out", help="folder (default: the run file's folder)")
+    render.add_argument("--out", help="folder of the PNGs (default: the run file's folder)")
+    render.add_argument(
+        "--movie",
+        metavar="FILE",
+        help="write one animation FILE (ending in .mp4: H.264; or .gif: looping, 256 colours "
+        "per frame) instead of PNGs",
+    )
+    render.add_argument(
+        "--fps",
+        type=float,
+        help="with --movie: frames per second (default 25; the movie plays FPS x the output "
+        "interval simulated seconds per second; a .gif at most 50)",
+    )
 
     plot = sub.add_parser(
         "plot",
@@ -212,6 +318,80 @@ def _parser() -> argparse.ArgumentParser:
         "names", nargs="*", metavar="NAME", help="probe or structure names (default: all series)"
     )
     plot.add_argument("--out", help="folder (default: the run file's folder)")
+
+    surface = sub.add_parser(
+        "surface",
+        help="free-surface meshes (3D) or lines (2D) of a run file, for ParaView",
+        epilog=EPILOG,
+        description="One free-surface file per frame (every frame, or --times) of the fluid "
+        "particles (walls and particles that left the domain excluded), OUT/NAME_surface_"
+        "NNNNNN.vtp (or .ply), and OUT/NAME_surface.pvd with the simulated times (.ply: "
+        "NAME_surface_times.csv). 3D: splashsurf's marching-cubes iso-surface of the particles' "
+        "colour field (pip install 'warpsph[surface]'), defaults as splashsurf recommends: "
+        "particle radius 0.75 dx (1.5 x dx/2), smoothing length 1.2 x that radius, cube size "
+        "0.5 x that radius, iso 0.6; closed triangle meshes with pressure, velocity and "
+        "density interpolated onto the vertices. 2D: the iso (default 1/2) contour of the "
+        "Shepard colour sum_j V_j W(|x - x_j|, h) with the run's kernel and h on a grid of "
+        "--cube-size (default dx/2): closed polylines around the fluid, with p, v and rho.",
+    )
+    surface.add_argument("file", help="run file (.h5)")
+    surface.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        metavar="T",
+        help="simulated times [s] (the nearest frames; default every frame)",
+    )
+    surface.add_argument(
+        "--format",
+        default="vtp",
+        choices=("vtp", "ply"),
+        help="vtp (VTK XML PolyData, with the interpolated fields; default) or ply (3D only: "
+        "geometry, e.g. for Blender)",
+    )
+    surface.add_argument("--out", help="folder (default: FILE without .h5, + _surface)")
+    surface.add_argument(
+        "--particle-radius",
+        type=float,
+        metavar="R",
+        help="3D: splashsurf's particle radius [m] (default 0.75 dx)",
+    )
+    surface.add_argument(
+        "--smoothing-length",
+        type=float,
+        metavar="L",
+        help="the colour field's smoothing length [m], its kernel reaching 2L (3D default 1.2 "
+        "x the particle radius; 2D default the run's h)",
+    )
+    surface.add_argument(
+        "--cube-size",
+        type=float,
+        metavar="C",
+        help="the marching-cubes cell (3D) or contour grid spacing (2D) [m] (3D default 0.5 x "
+        "the particle radius; 2D default dx/2)",
+    )
+    surface.add_argument(
+        "--iso",
+        type=float,
+        help="the colour value of the surface (3D default 0.6, splashsurf's; 2D default 0.5, "
+        "half the fluid's inside)",
+    )
+    surface.add_argument(
+        "--smoothing-iters",
+        type=int,
+        default=0,
+        metavar="N",
+        help="3D: N iterations of splashsurf's feature-weighted Laplacian mesh smoothing after "
+        "its marching-cubes clean-up (default 0: the raw iso-surface)",
+    )
+    surface.add_argument(
+        "--normals", action="store_true", help="3D: add vertex normals (area-weighted)"
+    )
+    surface.add_argument(
+        "--no-fields",
+        action="store_true",
+        help="geometry only: no pressure, velocity, density on the surface (faster)",
+    )
 
     study = sub.add_parser(
         "study",
@@ -334,20 +514,72 @@ def main(argv=None) -> int:
             return 0
         if args.command == "export":
             return _export(args)
-        if args.command == "render":
-            from .post import render
+        if args.command == "probe":
+            from .measure import write_probe
 
             _require_file(args.file)
-            for path in render(
-                args.file, args.field, args.times, args.out, args.range, args.window, tag="_view"
-            ):
+            points, field = args.point, args.field
+            for path in write_probe(args.file, points, field, args.times, args.out, args.name):
                 print(f"wrote {path}")
+            return 0
+        if args.command == "force":
+            from .measure import write_force
+
+            _require_file(args.file)
+            for path in write_force(args.file, args.body, args.origin, args.times, args.out):
+                print(f"wrote {path}")
+            return 0
+        if args.command == "render":
+            from .post import movie, render
+
+            _require_file(args.file)
+            if args.movie is None:
+                if args.fps is not None:
+                    raise ValueError(f"--fps={args.fps}: allowed with --movie FILE only")
+                view = (args.field, args.times, args.out, args.range, args.window)
+                for path in render(args.file, *view, tag="_view"):
+                    print(f"wrote {path}")
+                return 0
+            if args.out is not None:
+                raise ValueError(
+                    f"--out={args.out}: not with --movie (the movie goes where --movie names)"
+                )
+            fps = 25.0 if args.fps is None else args.fps
+            path = movie(
+                args.file, args.movie, args.field, args.times, fps, args.range, args.window
+            )
+            from .runfile import RunFile
+
+            interval = RunFile(args.file).scene.output_interval
+            print(
+                f"wrote {path} ({fps:g} frames/s: {fps * interval:.3g} x real time between "
+                f"frames {interval:g} s apart)"
+            )
             return 0
         if args.command == "plot":
             from .post import plot
 
             for path in plot(args.file, args.names, args.out):
                 print(f"wrote {path}")
+            return 0
+        if args.command == "surface":
+            from .surface import surface
+
+            _require_file(args.file)
+            written = surface(
+                args.file,
+                args.times,
+                args.out,
+                args.format,
+                args.particle_radius,
+                args.smoothing_length,
+                args.cube_size,
+                args.iso,
+                smoothing_iters=args.smoothing_iters,
+                normals=args.normals,
+                attributes=not args.no_fields,
+            )
+            print(f"wrote {len(written) - 1} .{args.format} surfaces and {written[-1]}")
             return 0
         if args.command == "bench":
             from .bench import run_bench
@@ -401,10 +633,26 @@ def main(argv=None) -> int:
                 overwrite=args.overwrite,
             )
             return 0
-        return _run(args)
-    except (SceneError, ValueError, FileNotFoundError, IndexError, KeyError) as error:
-        print(f"warpsph: error: {_printable(str(error).strip(chr(39)))}", file=sys.stderr)
-        return 2
+        from .runlog import RunLog
+
+        words = sys.argv[1:] if argv is None else list(argv)
+        command = "warpsph " + " ".join(words)
+        with RunLog(command) as log:  # all it prints, also into OUT/NAME.log once it starts
+            try:
+                return _run(args, log)
+            except USAGE_ERRORS as error:
+                return _usage_error(error)
+    except USAGE_ERRORS as error:
+        return _usage_error(error)
+
+
+USAGE_ERRORS = (SceneError, ValueError, FileNotFoundError, IndexError, KeyError)
+"""What a command reports as a usage error (one line, exit code 2)."""
+
+
+def _usage_error(error) -> int:
+    print(f"warpsph: error: {_printable(str(error).strip(chr(39)))}", file=sys.stderr)
+    return 2
 
 
 def _quiet_failed_writes(unraisable) -> None:
@@ -431,10 +679,10 @@ def _export(args) -> int:
         raise ValueError("export: allowed --vtk and/or --xdmf")
     _require_file(args.file)
     if args.vtk:
-        written = export_vtk(args.file, args.out)
+        written = export_vtk(args.file, args.out, args.fields, args.only)
         print(f"wrote {len(written) - 1} .vtp files and {written[-1]}")
     if args.xdmf:
-        print(f"wrote {write_xdmf(args.file)}")
+        print(f"wrote {write_xdmf(args.file, args.fields, args.only)}")
     return 0
 
 
@@ -519,13 +767,19 @@ def _stop_on_signals():
     return (lambda: received[0] if received else None), restore
 
 
-def _run(args) -> int:
-    from .errors import OutputError, RunStopped, SimulationError
+def _run(args, log=None) -> int:
+    """``warpsph run``; ``log``: the ``RunLog`` that copies what it prints into OUT/NAME.log."""
     from .recorder import read_attribute
-    from .runner import run
 
     if args.append and not args.restart:
         raise SceneError("--append: allowed with --restart FILE only")
+    if args.print_case:
+        return _print_case(args)
+    if args.scenario is not None and str(args.scenario).endswith(".h5"):
+        raise SceneError(
+            f"scenario={args.scenario!r}: a run file; allowed --restart {args.scenario} "
+            f"(continue it) or --print-case (its case, to run again as a .toml)"
+        )
     if args.restart:
         scene, out, source_file = _restart_scene(args)
         origin = source_file or out
@@ -543,9 +797,19 @@ def _run(args) -> int:
         metadata = {"scenario": name}
         source = args.scenario
         source_file = None
-        if is_scene_file(args.scenario):
+        if is_case_file(args.scenario):
+            metadata["case_file"] = str(Path(args.scenario).resolve())
+            source = None  # a case has no report
+        elif is_scene_file(args.scenario):
             source = str(Path(args.scenario).resolve())
             metadata["scene_file"] = source
+    return _run_logged(args, scene, out, source, source_file, metadata, log)
+
+
+def _run_logged(args, scene, out, source, source_file, metadata, log) -> int:
+    from .errors import OutputError, RunStopped, SimulationError
+    from .runner import run
+
     stop, restore_signals = _stop_on_signals()
     previous_hook = sys.unraisablehook
     sys.unraisablehook = _quiet_failed_writes
@@ -563,6 +827,7 @@ def _run(args) -> int:
             source=source_file,
             stop=stop,
             force=args.force,
+            log=log,
         )
     except SimulationError as error:
         print(f"warpsph: run failed: {_printable(str(error))}", file=sys.stderr)
@@ -586,9 +851,39 @@ def _run(args) -> int:
     return 0
 
 
+def _print_case(args) -> int:
+    """``--print-case``: the TOML case of the scene a run would build (or of a run file)."""
+    from .case import case_text
+
+    if args.restart:
+        raise SceneError(
+            "--print-case: allowed with a scenario, a case or a run file, not --restart"
+        )
+    if args.scenario is None:
+        raise SceneError("scenario=None: allowed a scenario, a scene or case file, or a run file")
+    if str(args.scenario).endswith(".h5"):
+        from .runfile import RunFile
+
+        _require_file(args.scenario)
+        if args.set or args.dx is not None or args.t_end is not None or args.precision:
+            raise SceneError(
+                "--print-case of a run file: allowed no --set/--dx/--t-end/--precision (edit the "
+                "printed case, or run it with --set)"
+            )
+        run = RunFile(args.scenario)
+        title = f"the scene of {Path(args.scenario).name} ({run.scenario or 'a scene'})"
+        print(case_text(run.scene, title), end="")
+        return 0
+    scene = build_scene(args.scenario, args.set, args.dx, args.t_end, args.precision)
+    sets = " ".join(f"--set {item}" for item in args.set)
+    title = f"{scenario_label(args.scenario)}{f' {sets}' if sets else ''}"
+    print(case_text(scene, title), end="")
+    return 0
+
+
 def _report_module(source):
     """The module of the scenario (or scene file) ``source`` if it has a ``report``, else None."""
-    if source is None:
+    if source is None or is_case_file(source):
         return None
     if source not in scenario_names() and not Path(str(source)).is_file():
         return None  # a run file of a scene file that has moved, or of no scenario
@@ -614,10 +909,10 @@ def _report(source, out: Path) -> None:
     metrics = module.report(out)
     target = out.with_name(f"{out.stem}_metrics.json")
     write_text_atomic(target, dumps(metrics, indent=2) + "\n")
-    for key, value in metrics.items():
-        if isinstance(value, list):
-            value = " ".join("—" if v is None else f"{v:.4g}" for v in value)
-        print(f"{key:30s} {value:.4g}" if isinstance(value, float) else f"{key:30s} {value}")
+    from .metrics import lines
+
+    for line in lines(metrics, getattr(module, "METRICS", {})):
+        print(line)
     print(f"wrote {target}")
 
 
@@ -625,7 +920,12 @@ def console() -> None:
     """The ``warpsph`` command: ``main`` with its exit code. After a write HDF5 failed inside
     (a disk that filled mid-write), the process ends without running the destructors of the
     damaged file's handles (they would only print HDF5's errors after the one-line message)."""
-    code = main()
+    try:
+        code = main()
+    except BrokenPipeError:  # `warpsph list | head`: the reader left; not an error of ours
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        sys.exit(0)
     from .recorder import ABANDONED
 
     if ABANDONED:
