@@ -9,7 +9,7 @@ share every term. The pressure floor and the tensile switch read a neighbour's f
 of the previous step (``State.surface_flag``), the only thing a single pass cannot know of its
 neighbours. A wall particle of a recorded structure walks its fluid neighbours for the force
 alone. ``finish`` (integrate.py) then takes the Verlet step with the rates this pass leaves in
-``Scratch.a`` and ``Scratch.density_rate`` (``warpsph.options.TimeIntegration``).
+``State.a`` and ``Scratch.density_rate`` (``warpsph.options.TimeIntegration``).
 """
 
 import warp as wp

@@ -80,7 +80,7 @@ def make_integration_kernels(features):
             return
         x = s.x[i]
         if b == FLUID:
-            v = s.v[i] + w.a[i] * (real(0.5) * dt)
+            v = s.v[i] + s.a[i] * (real(0.5) * dt)
             s.v[i] = v
             x = x + v * dt
         else:
@@ -97,7 +97,7 @@ def make_integration_kernels(features):
     ) -> vec:
         """The Verlet step of fluid particle i (the module docstring); returns v^{n+1}."""
         dt = real(clock[DT])
-        a = w.a[i]
+        a = s.a[i]
         v_now = s.v[i]
         rho_now = s.rho[i]
         span = dt + real(clock[DT_PREV])  # dt_{n-1} + dt_n
@@ -147,7 +147,7 @@ def make_integration_kernels(features):
                 if wp.static(verlet):
                     v = verlet_step(i, s, w, p, clock, counters)
                 else:
-                    v = s.v[i] + w.a[i] * (real(0.5) * dt)
+                    v = s.v[i] + s.a[i] * (real(0.5) * dt)
                     s.v[i] = v
                 rho = s.rho[i]
                 speed = wp.length(v)

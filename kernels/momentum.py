@@ -203,7 +203,7 @@ def interaction_terms(features):
             return
         if wp.static(gravity):
             acc += p.gravity
-        w.a[i] = acc
+        s.a[i] = acc
         if wp.static(walls):
             w.wall_gap[i] = sums.gap
         h = p.smoothing_length

@@ -202,6 +202,13 @@ STATE = (
     Field("x", "vec", "m", "position"),
     Field("v", "vec", "m/s", "velocity"),
     Field("rho", "real", "kg/m^3", "density"),
+    Field(
+        "a",
+        "vec",
+        "m/s^2",
+        "acceleration (in both states, reordered with them: an idle step at a frame time "
+        "re-sorts the state, and the next kick must read each particle's own)",
+    ),
     Field("body", "int32", "-", "FLUID, LOST or the body index"),
     Field("id", "int32", "-", "stable particle id"),
     Field(
@@ -297,13 +304,6 @@ SCRATCH = (
     Field("sort_keys", "int32", "-", "grid keys (radix sort storage)", size="2 particles"),
     Field("sort_index", "int32", "-", "sorted order (radix sort storage)", size="2 particles"),
     Field("cell_start", "int32", "-", "first sorted index of every key", size="keys + 1"),
-    Field(
-        "a",
-        "vec",
-        "m/s^2",
-        "acceleration of the latest state, in its order (written by the pass that evaluates "
-        "it, read by the next step's kick before the sort: never reordered, one copy)",
-    ),
     Field("dt_local", "real", "s", "per-particle stable step without C"),
     Field("block_min_dt", "real", "s", "reduction slot: min stable step", size="slots"),
     Field("block_max_speed", "real", "m/s", "reduction slot: max |v|", size="slots"),

@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from warpsph import RunFile
+from warpsph import FLUID, RunFile
 from warpsph.catalogue import build_scene
 from warpsph.cli import main
 from warpsph.metrics import Metric, lines
@@ -131,3 +131,35 @@ def test_every_scenario_with_reference_data_describes_its_figures(name):
     module = load_scenario(name)
     assert module.METRICS and all(isinstance(m, Metric) for m in module.METRICS.values())
     assert any(m.target is not None for m in module.METRICS.values())
+
+
+def test_idle_steps_keep_each_particle_its_own_acceleration():
+    """A replay past a reached target (an idle step) re-sorts the state by its current cells;
+    the acceleration the next kick reads must move with its particle (it did not when it lived
+    in the scratch: found by the main job's step count, 20 736 -> 20 639)."""
+    import warp as wp
+
+    scene = build_scene("dam_break_dry_2d", ["dx=0.01", "end_time=0.2"])
+    solver = Solver(build_model(scene), threads=1)
+    solver.prepare()
+    solver.advance_to(0.1)
+
+    def target(t):
+        wp.launch(solver.kernels.set_target, 1, inputs=[solver.clock, solver.counters, t])
+
+    # what the particle shift does after a step's sort, in bulk: fluid particles moved into
+    # other cells (this state is not stepped again, only re-sorted)
+    state = solver.states[solver.current]
+    x = state.x.numpy()
+    moved = np.flatnonzero(state.body.numpy() == FLUID)[::7]
+    x[moved, 0] += 2.0 * scene.dx
+    state.x.assign(x)
+    before, steps = solver.fields(), solver.steps
+    target(solver.time)
+    solver._replay(1)  # idle: re-sorted by the cells it has now
+    after = solver.fields()
+    assert solver.steps == steps
+    assert not np.array_equal(before["id"], after["id"])  # the idle step did re-sort
+    ob, oa = np.argsort(before["id"]), np.argsort(after["id"])
+    for key in ("x", "v", "a", "rho"):
+        assert np.array_equal(before[key][ob], after[key][oa]), key

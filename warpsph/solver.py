@@ -161,10 +161,7 @@ class Solver:
             self.tables = self._arrays(k.Tables, TABLES, model.tables)
             self.tables.body_count = len(model.tables["body_force_slot"])
             walls = self.model.wall_edges[self.model.fluid_count :]  # by id - fluid_count
-            scratch = {"wall_edge": walls}
-            if restart is not None:
-                scratch["a"] = restart["a"]  # (in the frame's order, which the state keeps)
-            self.scratch = self._arrays(k.Scratch, SCRATCH, scratch)
+            self.scratch = self._arrays(k.Scratch, SCRATCH, {"wall_edge": walls})
             clock = np.zeros(CLOCK_SLOTS)
             counters = np.zeros(COUNTER_SLOTS, dtype=np.int32)
             if restart is not None:
@@ -587,7 +584,6 @@ class Solver:
         s = self.states[self.current]
         names = [name for name in self.kernels.State.vars if name not in MODEL_FIELDS]
         out = {name: getattr(s, name).numpy() for name in names}
-        out["a"] = self.scratch.a.numpy()  # (one copy, in the latest state's order)
         c = self.model.constants
         out["p"] = pressure_host(
             out["rho"].astype(np.float64),
