@@ -31,8 +31,9 @@ EPILOG = (
     "stopped by SIGINT / SIGTERM (state kept as the last frame; continue with --restart)."
 )
 SCENARIO_HELP = (
-    "scenario name (see `warpsph list`), e.g. dam_break_wet_2d, or a scene file: a path ending "
-    "in .py (or any existing file) of a module that defines build(**options) -> Scene"
+    "scenario name (see `warpsph list`), e.g. dam_break_wet_2d, a scene file: a path ending "
+    "in .py (or any existing file) of a module that defines build(**options) -> Scene, or a "
+    "case file: a path ending in .toml (the scene in TOML; `--print-case` writes one)"
 )
 
 
@@ -76,7 +77,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser(
         "run",
-        help="run a scenario or a scene file and write its HDF5 run file",
+        help="run a scenario, a scene file or a case file (.toml) and write its HDF5 run file",
         epilog=EPILOG,
         description="Run a scenario (see `warpsph list`) or your own scene file (a Python "
         "module with build(**options) -> Scene, its options in an Args: section of build()'s "
