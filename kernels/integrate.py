@@ -24,11 +24,16 @@ the clock holds (chosen from the previous pass), dt_{n-1} = clock[DT_PREV]:
 or, every ``verlet_correction_interval`` steps and after a zero-length step, the Euler step
 v^{n+1} = v^n + dt a^n, rho^{n+1} = rho^n + dt (d rho/dt)^n; then the surface floor on rho^{n+1},
 the shift, the previous values and the surface flag kept in the state; prescribed walls move.
+
+Prescribed wall motion: a ``Translate`` body drifts by its window's velocity, x += v(t) dt; an
+``Oscillate``, ``Rotate`` or ``Tabulated`` body (``features.kinematic_walls``) is placed at
+x(t + dt), v(t + dt) from its shape position (``motion.py``), so a restart continues exactly.
 """
 
 import warp as wp
 
 from .common import toolkit
+from .motion import make_motion_functions
 from .reduce import reduction_functions
 from .types import DT, DT_PREV, FLUID, LOST, STEP, TARGET, TIME, Clock, Counters
 
@@ -40,6 +45,8 @@ def make_integration_kernels(features):
     r = reduction_functions(features)
     empty_slot = r.empty_slot
     moving = features.moving_walls
+    kinematic = features.kinematic_walls  # Oscillate, Rotate, Tabulated (motion.py)
+    place = make_motion_functions(features)[0] if kinematic else None
     forces = features.force_bodies
     walls = features.walls
     shifting = features.shifting
@@ -84,6 +91,14 @@ def make_integration_kernels(features):
             s.v[i] = v
             x = x + v * dt
         else:
+            if wp.static(kinematic):  # placed from t + dt, never accumulated (motion.py)
+                if m.motion_kind[b] > 0:
+                    x_wall, v_wall = place(
+                        b, t + clock[DT], m.wall_rest[s.id[i] - p.fluid_count], m
+                    )
+                    s.v[i] = v_wall
+                    s.x[i] = wrap(x_wall, p)
+                    return
             if wp.static(moving):
                 x = x + wall_velocity(b, t, m) * dt
                 s.v[i] = wall_velocity(b, t + clock[DT], m)
@@ -188,6 +203,12 @@ def make_integration_kernels(features):
                     t = clock[TIME]
                     s.x[i] = wrap(s.x[i] + wall_velocity(b, t, m) * dt, p)
                     s.v[i] = wall_velocity(b, t + clock[DT], m)
+                if wp.static(verlet and kinematic):
+                    if m.motion_kind[b] > 0:
+                        x0 = m.wall_rest[s.id[i] - p.fluid_count]
+                        x_wall, v_wall = place(b, clock[TIME] + clock[DT], x0, m)
+                        s.x[i] = wrap(x_wall, p)
+                        s.v[i] = v_wall
         r.store_slot(
             w, block, min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index
         )

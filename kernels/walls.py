@@ -8,8 +8,9 @@ The wall pressure is floored at the background pressure p_b (0 with a free surfa
 lone splash particle the extrapolation turns negative and the wall would pull the particle onto
 itself (seen at the lifted gate of the wet-bed dam break: a particle dragged up the gate at
 4 m/s). A wall particle with no fluid neighbour keeps p = p_b, rho = rho0, v~ = v_w.
-Prescribed motions are piecewise-constant translations, so the wall acceleration a_w is zero
-between motion changes.
+A ``Translate`` is a piecewise-constant velocity, so its a_w is zero between motion changes; the
+motions of ``motion.py`` (``Oscillate``, ``Rotate``, ``Tabulated``) give each wall particle its
+a_w = d'' + theta'' k x r + theta'^2 k x (k x r) at the time of the state the pass sees.
 Two-sided walls (``features.one_sided_plates``, ``Formulation.one_sided_plates``): a plate
 particle sums the fluid on each side of its plate's mid-plane apart and keeps two states, rho
 (the fluid in front, plate_normal . (x_f - x_w) + plate_offset >= 0) and rho_back (behind; and
@@ -21,7 +22,8 @@ both pools.
 import warp as wp
 
 from .common import neighbour_sum, pair_pass, sums_struct, toolkit
-from .types import FLUID, LOST, Clock, Counters
+from .motion import make_motion_functions
+from .types import DT, FLUID, LOST, TIME, Clock, Counters
 
 
 def make_wall_kernel(features):
@@ -31,6 +33,10 @@ def make_wall_kernel(features):
     viscous = features.physical_viscosity
     gravity = features.gravity
     one_sided = features.one_sided_plates
+    kinematic = features.kinematic_walls  # Oscillate, Rotate, Tabulated: a_w from motion.py
+    verlet = features.verlet
+    moment_sums = gravity or kinematic
+    acceleration = make_motion_functions(features)[1] if kinematic else None
 
     Sums = sums_struct(
         features,
@@ -63,16 +69,20 @@ def make_wall_kernel(features):
         pressure_sum: real,
         moment: vec,
         velocity_sum: vec,
+        accel: vec,
         s: State,
         p: Params,
     ):
-        """(rho_w, v~_w) of wall particle i from one set of sums (rho0 and v_w with no fluid)."""
+        """(rho_w, v~_w) of wall particle i from one set of sums (rho0 and v_w with no fluid);
+        ``accel``: the wall's acceleration a_w (prescribed motions of motion.py; else unused)."""
         rho = p.rest_density
         velocity = s.v[i]
         if weight > real(0.0):
             wall_pressure = pressure_sum / weight
             if wp.static(gravity):
                 wall_pressure += wp.dot(p.gravity, moment) / weight
+            if wp.static(kinematic):  # (g - a_w) . sum rho x_wf W: the moving wall's part
+                wall_pressure -= wp.dot(accel, moment) / weight
             rho = tk.density_of_pressure(wp.max(wall_pressure, p.eos_background), p)
             if wp.static(viscous):
                 velocity = real(2.0) * s.v[i] - velocity_sum / weight
@@ -85,13 +95,20 @@ def make_wall_kernel(features):
         b = s.body[i]
         if b == FLUID or b == LOST:
             return
+        accel = vec()
+        if wp.static(kinematic):  # at the time of the state the pass sees
+            t = clock[TIME]
+            if wp.static(not verlet):
+                t = t + clock[DT]
+            if m.motion_kind[b] > 0:
+                accel = acceleration(b, t, m.wall_rest[s.id[i] - p.fluid_count], m)
         if wp.static(one_sided):
             sums = Sums()
             sums.normal = s.plate_normal[i]
             sums.offset = s.plate_offset[i]
             sums = neighbours(s.x[i], 1, sums, s, w, p)  # fluid neighbours only
             rho, velocity = extrapolate(
-                i, sums.weight, sums.pressure_sum, sums.moment, sums.velocity_sum, s, p
+                i, sums.weight, sums.pressure_sum, sums.moment, sums.velocity_sum, accel, s, p
             )
             back_rho, back_velocity = extrapolate(
                 i,
@@ -99,6 +116,7 @@ def make_wall_kernel(features):
                 sums.back_pressure_sum,
                 sums.back_moment,
                 sums.back_velocity_sum,
+                accel,
                 s,
                 p,
             )
@@ -110,7 +128,7 @@ def make_wall_kernel(features):
             return
         sums = neighbours(s.x[i], 1, Sums(), s, w, p)  # fluid neighbours only
         rho, velocity = extrapolate(
-            i, sums.weight, sums.pressure_sum, sums.moment, sums.velocity_sum, s, p
+            i, sums.weight, sums.pressure_sum, sums.moment, sums.velocity_sum, accel, s, p
         )
         s.rho[i] = rho
         if wp.static(viscous):
@@ -124,14 +142,14 @@ def make_wall_kernel(features):
             if tk.behind_mid_plane(sums.normal, sums.offset, -d):  # x_j - x_w = -d
                 sums.back_weight += wij
                 sums.back_pressure_sum += tk.pressure(rho_j, p) * wij
-                if wp.static(gravity):
+                if wp.static(moment_sums):
                     sums.back_moment += d * (rho_j * wij)
                 if wp.static(viscous):
                     sums.back_velocity_sum += s.v[j] * wij
                 return sums
         sums.weight += wij
         sums.pressure_sum += tk.pressure(rho_j, p) * wij
-        if wp.static(gravity):
+        if wp.static(moment_sums):
             sums.moment += d * (rho_j * wij)
         if wp.static(viscous):
             sums.velocity_sum += s.v[j] * wij

@@ -190,7 +190,9 @@ def test_body_checks():
     assert_rejected(scene, "bodies[1].torque_origin=(0.0, inf): allowed 2 finite numbers (m)")
     scene.bodies[1].torque_origin = None
     scene.bodies[1].motion = (0.0, 1.0)
-    assert_rejected(scene, "bodies[1].motion='tuple': allowed Translate or None")
+    assert_rejected(
+        scene, "bodies[1].motion='tuple': allowed Translate, Oscillate, Rotate, Tabulated or None"
+    )
     scene.bodies[1].motion = None
     scene.bodies[1].shape = Plate(x=0.6, bottom=0.3, top=0.3)
     assert_rejected(scene, "bodies[1].shape.top=0.3: allowed a height above bottom=0.3 m")

@@ -8,8 +8,9 @@ What a hand-written case may leave out:
 - any key: the class's default (``None`` has no TOML spelling: a key left out *is* None
   where None is the default);
 - ``type`` where the field holds one class (``formulation``, ``fluid``, ``eos``,
-  ``artificial_viscosity``, ``density_diffusion``, the formulation's parts, a wall's ``motion``,
-  the items of ``fluids`` and ``bodies``); a ``shape``, a probe and a flow field name theirs;
+  ``artificial_viscosity``, ``density_diffusion``, the formulation's parts, a wall's ``motion``
+  (``Translate`` without a type; ``Oscillate``, ``Rotate`` and ``Tabulated`` name theirs), the
+  items of ``fluids`` and ``bodies``); a ``shape``, a probe and a flow field name theirs;
 - the formulation as a preset name: ``formulation = "delta-plus"`` (``warpsph.formulations``),
   applied after the rest is read, as ``--set formulation=`` is.
 
@@ -65,6 +66,12 @@ UNITS = {
     "scale": "m per file unit",
     "offset": "m",
     "section": "m",
+    "amplitude": "m (Rotate: rad)",
+    "frequency": "Hz",
+    "phase": "rad",
+    "ramp": "s",
+    "angle_amplitude": "rad",
+    "rows": "t [s], displacement [m], angle [rad]",
 }
 """Units written as comments beside the keys of a printed case (SI)."""
 
@@ -103,6 +110,9 @@ def _field_class(cls, f: dataclasses.Field):
     annotation = str(f.type).replace(" | None", "").strip()
     if annotation in types:
         return types[annotation]
+    first = annotation.split(" | ")[0]
+    if first in types:  # several classes, the first the default (a wall's motion: Translate)
+        return types[first]
     default = f.default
     if f.default_factory is not dataclasses.MISSING:
         default = f.default_factory()
@@ -161,7 +171,7 @@ def _decode(value, where: str, cls=None, source: str = "case", base=None):
                 kwargs[key] = item  # a preset name: applied by read_case
             else:
                 kwargs[key] = _decode(item, inner, _field_class(cls, fields[key]), source, base)
-        mesh_file = kwargs.get("path") if cls.__name__ == "Mesh" else None
+        mesh_file = kwargs.get("path") if cls.__name__ in ("Mesh", "Tabulated") else None
         if isinstance(mesh_file, str) and base is not None:
             kwargs["path"] = str(Path(base) / Path(mesh_file).expanduser())  # (absolute: kept)
         try:

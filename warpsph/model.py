@@ -14,7 +14,8 @@ from .geometry import Box, Mesh, Tank
 from .kernels.eos import density_of_pressure_host
 from .kernels.smoothing import kernel_normalisation
 from .kernels.types import FLUID, PARAMS, PROBE_KINDS
-from .scene import FLOWS, Scene
+from .motions import MOTIONS, SINUSOID, TABLE, axis_of, place
+from .scene import FLOWS, Rotate, Scene, Translate
 
 
 @dataclass(frozen=True)
@@ -22,7 +23,9 @@ class Features:
     """What a scene compiles. Hashable: one set of compiled kernels per distinct value.
 
     The fields are the scene-level choices (dimension, precision, kernel, density mode, walls,
-    motion, forces, probes, periodicity, gravity, grid); ``options`` holds the flags the physics
+    motion, forces, probes, periodicity, gravity, grid; ``moving_walls``: some body has a
+    ``Translate``, ``kinematic_walls`` and the three after it: the motions of ``motions.py``);
+    ``options`` holds the flags the physics
     options declare (``Scene.features()``: ``artificial_viscosity``, ``physical_viscosity``,
     ``gamma_is_seven``, and whatever a new option adds), as sorted (name, value) pairs read as
     attributes (``features.artificial_viscosity``), so a new option's flag needs no field here.
@@ -41,6 +44,10 @@ class Features:
     gravity: bool
     cells_per_support: int
     options: tuple = ()
+    kinematic_walls: bool = False  # some body has an Oscillate, Rotate or Tabulated motion
+    oscillating_walls: bool = False  # ... an Oscillate or Rotate one (the sinusoid)
+    tabulated_walls: bool = False  # ... a Tabulated one
+    rotating_walls: bool = False  # ... one of them rotates
 
     def __getattr__(self, name: str):
         for key, value in object.__getattribute__(self, "options"):
@@ -208,8 +215,11 @@ def build_model(scene: Scene) -> Model:
     densities = np.concatenate([*density_parts, np.full(len(wall_pts), fluid.rest_density)])
     velocities = np.concatenate([*velocity_parts, np.zeros_like(wall_pts)])
     for k, body in enumerate(scene.bodies):
-        if body.motion is not None and body.motion.start <= 0.0 < body.motion.end:
-            velocities[bodies == k] = body.motion.velocity
+        motion = body.motion
+        if isinstance(motion, Translate) and motion.start <= 0.0 < motion.end:
+            velocities[bodies == k] = motion.velocity
+        elif isinstance(motion, MOTIONS):  # placed at t = 0 (the shape: zero displacement)
+            positions[bodies == k], velocities[bodies == k] = place(motion, wall_parts[k], 0.0)
 
     periodic = scene.periodic_axes
     domain_lo, domain_hi = _domain(scene, positions, h)
@@ -254,7 +264,10 @@ def build_model(scene: Scene) -> Model:
     probes = _probe_table(scene, domain_lo, domain_hi)
     tables = {
         "body_velocity": np.array(
-            [b.motion.velocity if b.motion else (0.0,) * dim for b in scene.bodies],
+            [
+                b.motion.velocity if isinstance(b.motion, Translate) else (0.0,) * dim
+                for b in scene.bodies
+            ],
             dtype=np.float64,
         ).reshape(-1, dim),
         "body_window": np.array(
@@ -269,6 +282,7 @@ def build_model(scene: Scene) -> Model:
         "probe_point": np.array(probes.pop("point"), dtype=np.float64).reshape(-1, dim),
         "probe_span": np.array(probes.pop("span"), dtype=np.float64),
         "probe_column": np.array(probes["column"], dtype=np.int32),
+        **_motion_tables(scene, wall_parts),
     }
     dt_viscous = material["dt_viscous"]
     constants = {
@@ -307,6 +321,20 @@ def build_model(scene: Scene) -> Model:
             f"model constants {sorted(set(constants) - declared)} are not declared in "
             f"kernels.types.PARAMS, {sorted(declared - set(constants))} are not supplied"
         )
+    motions = [b.motion for b in scene.bodies]
+    for k, body in enumerate(scene.bodies):
+        require(
+            not (
+                isinstance(body.motion, MOTIONS)
+                and body.motion.rotates
+                and body.shape.two_sided
+                and scene.formulation.one_sided_plates
+            ),
+            f"bodies[{k}].motion",
+            type(body.motion).__name__,
+            "no rotation of a two-sided plate with one_sided_plates=true (its mid-plane frame "
+            "does not turn with it; --set one_sided_plates=false)",
+        )
     features = Features(
         dim=dim,
         precision=scene.precision,
@@ -314,13 +342,17 @@ def build_model(scene: Scene) -> Model:
         density=scene.density,
         shepard_reinit=scene.density == "continuity" and scene.shepard_interval > 0,
         walls=groups == 2,
-        moving_walls=any(b.motion is not None for b in scene.bodies),
+        moving_walls=any(isinstance(b.motion, Translate) for b in scene.bodies),
         force_bodies=len(force_bodies) > 0,
         periodic=tuple(bool(p) for p in periodic) + (False,) * (3 - dim),
         gravity=bool(np.any(gravity != 0.0)),
         cells_per_support=scene.cells_per_support,
         probes=len(probes["names"]) > 0,
         options=tuple(sorted(scene.features().items())),
+        kinematic_walls=any(isinstance(m, MOTIONS) for m in motions),
+        oscillating_walls=any(getattr(m, "DEVICE_KIND", 0) == SINUSOID for m in motions),
+        tabulated_walls=any(getattr(m, "DEVICE_KIND", 0) == TABLE for m in motions),
+        rotating_walls=any(isinstance(m, MOTIONS) and m.rotates for m in motions),
     )
     return Model(
         scene,
@@ -482,9 +514,19 @@ def _motion_windows(scene: Scene, wall_parts: list, lo: np.ndarray, hi: np.ndarr
     domain stops at its edge instead of losing the body's particles (a restart with a later end
     time than the domain was sized for, e.g. the wet-bed gate)."""
     windows = []
-    for body, pts in zip(scene.bodies, wall_parts):
+    for k, (body, pts) in enumerate(zip(scene.bodies, wall_parts)):
         motion = body.motion
-        if motion is None:
+        if isinstance(motion, MOTIONS):  # placed from t: it must stay inside (no window cut)
+            swept_lo, swept_hi = swept_box(motion, pts, scene.end_time)
+            require(
+                bool(np.all(swept_lo >= lo) and np.all(swept_hi <= hi)),
+                f"bodies[{k}].motion",
+                type(motion).__name__,
+                f"a path inside the domain until end_time (it sweeps "
+                f"{np.round(swept_lo, 4).tolist()}..{np.round(swept_hi, 4).tolist()} m; "
+                f"enlarge domain or leave it None)",
+            )
+        if not isinstance(motion, Translate):
             windows.append((0.0, 0.0))
             continue
         v = np.asarray(motion.velocity, dtype=np.float64)
@@ -508,6 +550,108 @@ def _motion_windows(scene: Scene, wall_parts: list, lo: np.ndarray, hi: np.ndarr
     return windows
 
 
+def _motion_tables(scene: Scene, wall_parts: list) -> dict:
+    """The device tables of the ``motions.py`` motions (``kernels.types`` ``motion_*`` rows and
+    ``wall_rest``), per body; the solver keeps those its features declare."""
+    dim = scene.dim
+    n = len(scene.bodies)
+    kind = np.zeros(n, dtype=np.int32)
+    centre, amplitude = np.zeros((n, dim)), np.zeros((n, dim))
+    axis = np.tile([0.0, 0.0, 1.0], (n, 1))
+    window = np.zeros((n, 2))
+    wave = {key: np.zeros(n) for key in ("angle_amplitude", "frequency", "phase", "ramp")}
+    ramp_shape = np.zeros(n, dtype=np.int32)
+    first, count = np.zeros(n, dtype=np.int32), np.zeros(n, dtype=np.int32)
+    times, offsets, angles = [], [], []
+    for k, body in enumerate(scene.bodies):
+        motion = body.motion
+        if not isinstance(motion, MOTIONS):
+            continue
+        kind[k] = motion.DEVICE_KIND
+        if motion.rotates:
+            centre[k] = motion.centre
+            axis[k] = axis_of(motion, dim)
+        if motion.DEVICE_KIND == SINUSOID:
+            window[k] = (motion.start, motion.end)
+            device = motion.device_wave()
+            for key in ("frequency", "phase", "ramp"):
+                wave[key][k] = device[key]
+            ramp_shape[k] = device["ramp_shape"]
+            if isinstance(motion, Rotate):
+                wave["angle_amplitude"][k] = motion.amplitude
+            else:
+                amplitude[k] = motion.amplitude
+                wave["angle_amplitude"][k] = motion.angle_amplitude
+        else:
+            t, d, a = motion._split()
+            window[k] = (t[0], t[-1])
+            first[k] = sum(len(x) for x in times)
+            count[k] = len(t)
+            times.append(t)
+            offsets.append(d)
+            angles.append(a)
+    rest = np.concatenate(wall_parts) if wall_parts else np.zeros((0, dim))
+    return {
+        "motion_kind": kind,
+        "motion_centre": centre,
+        "motion_axis": axis,
+        "motion_window": window,
+        "motion_amplitude": amplitude,
+        **{f"motion_{key}": value for key, value in wave.items()},
+        "motion_ramp_shape": ramp_shape,
+        "motion_first": first,
+        "motion_rows": count,
+        "motion_row_time": np.concatenate(times) if times else np.zeros(0),
+        "motion_row_offset": np.concatenate(offsets) if offsets else np.zeros((0, dim)),
+        "motion_row_angle": np.concatenate(angles) if angles else np.zeros(0),
+        "wall_rest": rest,
+    }
+
+
+def motion_times(motion, end_time: float) -> np.ndarray:
+    """Times [s] in [0, end_time] at which a ``motions.py`` motion's path is sampled to bound
+    it: 64 per period of a sinusoid (at most 200 000), every table row, and the ends."""
+    if motion.DEVICE_KIND == SINUSOID:
+        count = int(min(max(64 * motion.frequency * end_time, 256), 2e5))
+        extra = [motion.start, min(motion.end, end_time)]
+    else:
+        count, extra = 256, list(motion.table()[:, 0])
+    times = np.concatenate([np.linspace(0.0, end_time, count), extra])
+    return np.unique(np.clip(times, 0.0, end_time))
+
+
+def swept_box(motion, pts: np.ndarray, end_time: float):
+    """(lo, hi) [m] bounding the body whose shape points are ``pts`` over 0 <= t <= end_time:
+    the corners of the shape's bounding box carried along the sampled path (a rotated box lies
+    within its rotated corners' hull), padded by the rotation's chord between two samples."""
+    dim = pts.shape[1]
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(dim, -1).T
+    times = motion_times(motion, end_time)
+    d, angle = motion.pose(times)  # (T, dim), (T,)
+    if not motion.rotates:
+        return lo + d.min(axis=0), hi + d.max(axis=0)
+    c = np.asarray(motion.centre, dtype=np.float64)
+    k = axis_of(motion, dim)
+    out_lo, out_hi = np.full(dim, np.inf), np.full(dim, -np.inf)
+    for corner in corners - c:  # x = c + d + R(theta) r, over every sampled time at once
+        cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
+        if dim == 2:
+            r = np.column_stack(
+                [
+                    corner[0] * cos[:, 0] - corner[1] * sin[:, 0],
+                    corner[0] * sin[:, 0] + corner[1] * cos[:, 0],
+                ]
+            )
+        else:
+            r = corner * cos + np.cross(k, corner) * sin + k * (k @ corner) * (1.0 - cos)
+        x = c + d + r
+        out_lo, out_hi = np.minimum(out_lo, x.min(axis=0)), np.maximum(out_hi, x.max(axis=0))
+    reach = np.linalg.norm(corners - c, axis=1).max()
+    pad = reach * float(np.max(np.abs(np.diff(angle)), initial=0.0))
+    return out_lo - pad, out_hi + pad
+
+
 def _domain(scene: Scene, positions: np.ndarray, h: float):
     if scene.domain is not None:
         return (
@@ -517,11 +661,16 @@ def _domain(scene: Scene, positions: np.ndarray, h: float):
     lo = positions.min(axis=0) - 0.5 * scene.dx
     hi = positions.max(axis=0) + 0.5 * scene.dx
     for body in scene.bodies:
-        if body.motion is not None:
+        if isinstance(body.motion, Translate):
             shift = np.asarray(body.motion.displacement(scene.end_time))
             pts = body.shape.points(scene.dx, scene.wall_layers) + shift
             lo = np.minimum(lo, pts.min(axis=0) - 0.5 * scene.dx)
             hi = np.maximum(hi, pts.max(axis=0) + 0.5 * scene.dx)
+        elif isinstance(body.motion, MOTIONS):
+            pts = body.shape.points(scene.dx, scene.wall_layers)
+            swept_lo, swept_hi = swept_box(body.motion, pts, scene.end_time)
+            lo = np.minimum(lo, swept_lo - 0.5 * scene.dx)
+            hi = np.maximum(hi, swept_hi + 0.5 * scene.dx)
     margin = 2.0 * h
     lo, hi = lo - margin, hi + margin
     hi[-1] += 0.5 * (hi[-1] - lo[-1])  # head room for splashes

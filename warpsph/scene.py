@@ -24,6 +24,7 @@ import numpy as np
 from .errors import SceneError, require
 from .geometry import SHAPES, Box, Mesh, Shape, Sphere
 from .kernels.smoothing import DEFAULT_SMOOTHING_RATIO, KERNELS
+from .motions import MOTIONS, Oscillate, Rotate, Tabulated
 from .options import (
     OPTION_TYPES,
     ArtificialViscosity,
@@ -89,11 +90,13 @@ class Body:
 
     ``record_force``: record the force [N] the fluid exerts on it and the torque [N m] about the
     fixed point ``torque_origin`` (None: the centroid of its particles at t = 0), every step.
+    ``motion``: ``Translate`` or one of ``warpsph.motions`` (``Oscillate``, ``Rotate``,
+    ``Tabulated``); the shape is where the body is at zero displacement and angle.
     """
 
     name: str
     shape: Shape
-    motion: Translate | None = None
+    motion: Translate | Oscillate | Rotate | Tabulated | None = None
     record_force: bool = False
     torque_origin: tuple | None = None
 
@@ -104,10 +107,10 @@ class Body:
             require_vector(self, "torque_origin", prefix, scene.dim, "m", "None (the centroid)")
         if self.motion is not None:
             require(
-                isinstance(self.motion, Translate),
+                isinstance(self.motion, (Translate, *MOTIONS)),
                 path(prefix, "motion"),
                 type(self.motion).__name__,
-                "Translate or None",
+                "Translate, Oscillate, Rotate, Tabulated or None",
             )
             self.motion.validate(path(prefix, "motion"), scene)
 
@@ -446,7 +449,7 @@ class Scene:
         self,
         shape: Shape,
         name: str,
-        motion: Translate | None = None,
+        motion: Translate | Oscillate | Rotate | Tabulated | None = None,
         record_force: bool = False,
         torque_origin: tuple | None = None,
     ) -> Scene:
@@ -763,7 +766,10 @@ def _parse(key: str, text: str, current):
 
 _TYPES = {
     **OPTION_TYPES,  # Fluid, Murnaghan, ArtificialViscosity and every later PhysicsOption
-    **{cls.__name__: cls for cls in (Scene, Translate, Body, FluidBlock) + FLOWS + SHAPES + PROBES},
+    **{
+        cls.__name__: cls
+        for cls in (Scene, Translate, Body, FluidBlock) + MOTIONS + FLOWS + SHAPES + PROBES
+    },
 }
 
 
@@ -815,13 +821,16 @@ __all__ = [
     "FluidBlock",
     "Formulation",
     "Murnaghan",
+    "Oscillate",
     "PhysicalViscosity",
     "PhysicsOption",
     "PressureProbe",
+    "Rotate",
     "Scene",
     "SceneError",
     "Shifting",
     "SubParticleScale",
+    "Tabulated",
     "TransportVelocity",
     "TensileControl",
     "Translate",

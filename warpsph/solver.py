@@ -261,6 +261,7 @@ class Solver:
             "bodies": max(len(self.model.tables["body_force_slot"]), 1),
             "probes": max(p.probe_count, 1),
             "wall particles": max(n - self.model.fluid_count, 1),
+            "motion rows": max(len(self.model.tables.get("motion_row_time", ())), 1),
         }
 
     def _arrays(self, Struct, table, values: dict):
