@@ -35,14 +35,12 @@ def make_motion_functions(features):
     zero, one, half = wp.float64(0.0), wp.float64(1.0), wp.float64(0.5)
 
     @wp.func
-    def sinusoid(b: int, t: wp.float64, m: Tables):
-        """(s, ds/dt) of body b's ramped sinusoid at t."""
-        window = m.motion_window[b]
-        tau = wp.min(wp.max(t, window[0]), window[1]) - window[0]
-        w = TWO_PI * m.motion_frequency[b]
-        arg = w * tau + m.motion_phase[b]
+    def ramp_factor(b: int, tau: wp.float64, m: Tables):
+        """(r, dr/dt, d^2r/dt^2) of body b's amplitude ramp at tau = t - start (1, 0, 0 without
+        one; a linear ramp's second derivative is 0)."""
         r = one
         dr = zero
+        ddr = zero
         ramp = m.motion_ramp[b]
         if ramp > zero:
             u = wp.min(tau / ramp, one)
@@ -54,6 +52,17 @@ def make_motion_functions(features):
                 r = half * (one - wp.cos(PI * u))
                 if u < one:
                     dr = half * PI / ramp * wp.sin(PI * u)
+                    ddr = half * PI * PI / (ramp * ramp) * wp.cos(PI * u)
+        return r, dr, ddr
+
+    @wp.func
+    def sinusoid(b: int, t: wp.float64, m: Tables):
+        """(s, ds/dt) of body b's ramped sinusoid at t."""
+        window = m.motion_window[b]
+        tau = wp.min(wp.max(t, window[0]), window[1]) - window[0]
+        w = TWO_PI * m.motion_frequency[b]
+        arg = w * tau + m.motion_phase[b]
+        r, dr, ddr = ramp_factor(b, tau, m)
         s = r * wp.sin(arg)
         ds = dr * wp.sin(arg) + r * w * wp.cos(arg)
         if t < window[0] or t >= window[1]:
@@ -151,21 +160,7 @@ def make_motion_functions(features):
         tau = t - window[0]
         w = TWO_PI * m.motion_frequency[b]
         arg = w * tau + m.motion_phase[b]
-        r = one
-        dr = zero
-        ddr = zero
-        ramp = m.motion_ramp[b]
-        if ramp > zero:
-            u = wp.min(tau / ramp, one)
-            if m.motion_ramp_shape[b] == 0:
-                r = u
-                if u < one:
-                    dr = one / ramp
-            else:
-                r = half * (one - wp.cos(PI * u))
-                if u < one:
-                    dr = half * PI / ramp * wp.sin(PI * u)
-                    ddr = half * PI * PI / (ramp * ramp) * wp.cos(PI * u)
+        r, dr, ddr = ramp_factor(b, tau, m)
         return ddr * wp.sin(arg) + wp.float64(2.0) * dr * w * wp.cos(arg) - r * w * w * wp.sin(arg)
 
     @wp.func
