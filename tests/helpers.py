@@ -19,3 +19,17 @@ def by_id(fields: dict) -> dict:
 
     order = np.argsort(fields["id"], kind="stable")
     return {name: values[order] for name, values in fields.items()}
+
+
+def small_tank_run(folder, dim):
+    """The hydrostatic tank run to 0.02 s with frames 0.01 s apart (3 frames; a force series
+    "tank"), 3D at dx = 0.05 m, 2D at its default dx = 0.02 m, through the CLI into ``folder``;
+    returns the run file's path (the post-processing tests' shared small run)."""
+    from warpsph.cli import main
+
+    argv = ["run", "hydrostatic_tank", "--t-end", "0.02", "--quiet", "--no-report"]
+    argv += ["--set", "output_interval=0.01", "--out", str(folder)]
+    if dim == 3:
+        argv += ["--set", "dim=3", "--dx", "0.05"]
+    assert main(argv) == 0
+    return folder / "hydrostatic_tank.h5"

@@ -3,6 +3,7 @@ frame rate), one colour range and one view over all frames."""
 
 import numpy as np
 import pytest
+from helpers import small_tank_run
 
 from warpsph import FLUID, RunFile
 from warpsph.cli import main
@@ -11,19 +12,9 @@ from warpsph.post import movie, render
 iio = pytest.importorskip("imageio.v3")
 
 
-def _tank(folder, dim):
-    """A hydrostatic tank to 0.02 s, frames 0.01 s apart (3 frames)."""
-    argv = ["run", "hydrostatic_tank", "--t-end", "0.02", "--quiet", "--no-report"]
-    argv += ["--set", "output_interval=0.01", "--out", str(folder)]
-    if dim == 3:
-        argv += ["--set", "dim=3", "--dx", "0.05"]
-    assert main(argv) == 0
-    return folder / "hydrostatic_tank.h5"
-
-
 @pytest.fixture(scope="module")
 def tank_2d(tmp_path_factory):
-    return _tank(tmp_path_factory.mktemp("movie2d"), 2)
+    return small_tank_run(tmp_path_factory.mktemp("movie2d"), 2)
 
 
 def test_gif_and_mp4_of_two_frames(tank_2d, tmp_path, capsys):
@@ -90,7 +81,7 @@ def test_3d_movie(tmp_path):
     """A 3D tank: a two-frame .mp4 of 1200 x 800 px (the 3D pictures' size, 16 px blocks)."""
     import imageio
 
-    path = _tank(tmp_path, 3)
+    path = small_tank_run(tmp_path, 3)
     out = movie(path, tmp_path / "tank3d.mp4", times=[0.0, 0.02])
     reader = imageio.v2.get_reader(out)
     assert reader.count_frames() == 2 and reader.get_meta_data()["size"] == (1200, 800)

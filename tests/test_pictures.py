@@ -4,30 +4,20 @@ edges; force plots with forces and torques on two axes with their own units."""
 
 import numpy as np
 import pytest
+from helpers import small_tank_run
 from PIL import Image
 
-from warpsph.cli import main
 from warpsph.post import plot, render
-
-
-def _tank(folder, dim):
-    """A hydrostatic tank to 0.02 s (a force series "tank")."""
-    argv = ["run", "hydrostatic_tank", "--t-end", "0.02", "--quiet", "--no-report"]
-    argv += ["--set", "output_interval=0.01", "--out", str(folder)]
-    if dim == 3:
-        argv += ["--set", "dim=3", "--dx", "0.05"]
-    assert main(argv) == 0
-    return folder / "hydrostatic_tank.h5"
 
 
 @pytest.fixture(scope="module")
 def tank_2d(tmp_path_factory):
-    return _tank(tmp_path_factory.mktemp("pictures2d"), 2)
+    return small_tank_run(tmp_path_factory.mktemp("pictures2d"), 2)
 
 
 @pytest.fixture(scope="module")
 def tank_3d(tmp_path_factory):
-    return _tank(tmp_path_factory.mktemp("pictures3d"), 3)
+    return small_tank_run(tmp_path_factory.mktemp("pictures3d"), 3)
 
 
 @pytest.fixture

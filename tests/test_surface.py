@@ -4,6 +4,7 @@ of the Shepard colour field, against the fluid block of a tank at rest."""
 import numpy as np
 import pytest
 import pyvista as pv
+from helpers import small_tank_run
 
 from warpsph import FLUID, RunFile
 from warpsph.cli import main
@@ -12,25 +13,14 @@ from warpsph.surface import surface, surface_parameters
 pytest.importorskip("pysplashsurf")
 
 
-def _tank(folder, dim):
-    """A hydrostatic tank (0.5 m of water in a 0.5 m wide tank) to 0.02 s, frames 0.01 s
-    apart (3 frames): 3D at dx = 0.05 m, 2D at dx = 0.02 m."""
-    argv = ["run", "hydrostatic_tank", "--t-end", "0.02", "--quiet", "--no-report"]
-    argv += ["--set", "output_interval=0.01", "--out", str(folder)]
-    if dim == 3:
-        argv += ["--set", "dim=3", "--dx", "0.05"]
-    assert main(argv) == 0
-    return folder / "hydrostatic_tank.h5"
-
-
 @pytest.fixture(scope="module")
 def tank_3d(tmp_path_factory):
-    return _tank(tmp_path_factory.mktemp("tank3d"), 3)
+    return small_tank_run(tmp_path_factory.mktemp("tank3d"), 3)
 
 
 @pytest.fixture(scope="module")
 def tank_2d(tmp_path_factory):
-    return _tank(tmp_path_factory.mktemp("tank2d"), 2)
+    return small_tank_run(tmp_path_factory.mktemp("tank2d"), 2)
 
 
 def _fluid_block(path, frame=0):

@@ -483,6 +483,24 @@ def _read_mesh(file: str, option: str):
     return _MESHES[key]
 
 
+def _pair_batches(pairs: np.ndarray):
+    """The (face, lattice point) pairs of every face (``pairs[f]`` of face f) in batches of
+    about ``_PAIRS_PER_PASS``: yields (owner, local), each pair's face and its index among that
+    face's pairs (a face with more pairs than a batch gets a batch of its own)."""
+    total = np.cumsum(pairs)
+    start = 0
+    while start < len(pairs):
+        done = total[start - 1] if start else 0
+        stop = max(int(np.searchsorted(total, done + _PAIRS_PER_PASS, "right")), start + 1)
+        face = np.arange(start, stop)
+        start = stop
+        count = pairs[face]
+        if count.sum() == 0:
+            continue
+        owner = np.repeat(face, count)
+        yield owner, np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+
+
 def _near_surface(triangles, xs, ys, zs, candidates, reach: float, flat: bool) -> np.ndarray:
     """Whether each lattice point (xs[i], ys[j], zs[k]) where ``candidates`` (a boolean
     (nx, ny, nz) array) lies at a Chebyshev (L-infinity) distance < ``reach`` [m] from the
@@ -513,18 +531,7 @@ def _near_surface(triangles, xs, ys, zs, candidates, reach: float, flat: bool) -
         size.append(np.maximum(np.searchsorted(values, high[:, axis], "right") - begin, 0))
         first.append(begin)
     pairs = size[0] * size[1] * size[2]
-    total = np.cumsum(pairs)
-    start = 0
-    while start < len(triangles):
-        done = total[start - 1] if start else 0
-        stop = max(int(np.searchsorted(total, done + _PAIRS_PER_PASS, "right")), start + 1)
-        face = np.arange(start, stop)
-        start = stop
-        count = pairs[face]
-        if count.sum() == 0:
-            continue
-        owner = np.repeat(face, count)
-        local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    for owner, local in _pair_batches(pairs):
         local, k = np.divmod(local, size[2][owner])
         i, j = np.divmod(local, size[1][owner])
         i, j, k = i + first[0][owner], j + first[1][owner], k + first[2][owner]
@@ -611,19 +618,8 @@ def _inside_columns(triangles: np.ndarray, xs, ys, zs) -> np.ndarray:
     j1 = np.minimum(np.searchsorted(ys, high[:, 1], "right") + 1, ny)
     width = np.maximum(j1 - j0, 0)
     pairs = np.maximum(i1 - i0, 0) * width
-    total = np.cumsum(pairs)
     columns, heights = [], []
-    start = 0
-    while start < len(triangles):
-        done = total[start - 1] if start else 0
-        stop = max(int(np.searchsorted(total, done + _PAIRS_PER_PASS, "right")), start + 1)
-        face = np.arange(start, stop)
-        start = stop
-        count = pairs[face]
-        if count.sum() == 0:
-            continue
-        owner = np.repeat(face, count)
-        local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    for owner, local in _pair_batches(pairs):
         i = i0[owner] + local // width[owner]
         j = j0[owner] + local % width[owner]
         px, py = xs[i], ys[j]

@@ -44,8 +44,6 @@ def export_vtk(path, out_dir=None, fields=None, only=None) -> list:
     paths, the .pvd last."""
     import pyvista as pv
 
-    from .tables import write_text_atomic
-
     path = Path(path)
     run = RunFile(path)
     tag, select = _export_selection(run, only)
@@ -66,7 +64,14 @@ def export_vtk(path, out_dir=None, fields=None, only=None) -> list:
         cloud.save(file)
         written.append(file)
         entries.append((frame.time, file.name))
-    collection = out_dir / f"{stem}.pvd"
+    collection = write_pvd(out_dir / f"{stem}.pvd", entries)
+    return [*written, collection]
+
+
+def write_pvd(collection: Path, entries) -> Path:
+    """A ParaView collection (.pvd) of (time [s], file name) entries, written atomically."""
+    from .tables import write_text_atomic
+
     lines = [
         '<?xml version="1.0"?>',
         '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
@@ -74,8 +79,7 @@ def export_vtk(path, out_dir=None, fields=None, only=None) -> list:
     ]
     lines += [f'<DataSet timestep="{t!r}" part="0" file={quoteattr(n)}/>' for t, n in entries]
     lines += ["</Collection>", "</VTKFile>"]
-    write_text_atomic(collection, "\n".join(lines) + "\n")
-    return [*written, collection]
+    return write_text_atomic(collection, "\n".join(lines) + "\n")
 
 
 def write_xdmf(path, fields=None, only=None) -> Path:

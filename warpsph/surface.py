@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -216,7 +215,9 @@ def surface(
         written.append(file)
         entries.append((frame.time, file.name))
     if fmt == "vtp":
-        collection = _write_pvd(out_dir / f"{path.stem}_surface.pvd", entries)
+        from .post import write_pvd
+
+        collection = write_pvd(out_dir / f"{path.stem}_surface.pvd", entries)
     else:
         from .tables import write_text_atomic
 
@@ -388,17 +389,3 @@ def _save_atomic(mesh, file: Path) -> None:
     finally:
         if partial.exists():
             partial.unlink()
-
-
-def _write_pvd(collection: Path, entries) -> Path:
-    """A ParaView collection of (time [s], file name) entries, written atomically."""
-    from .tables import write_text_atomic
-
-    lines = [
-        '<?xml version="1.0"?>',
-        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
-        "<Collection>",
-    ]
-    lines += [f'<DataSet timestep="{t!r}" part="0" file={quoteattr(n)}/>' for t, n in entries]
-    lines += ["</Collection>", "</VTKFile>"]
-    return write_text_atomic(collection, "\n".join(lines) + "\n")
