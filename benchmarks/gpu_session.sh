@@ -6,7 +6,8 @@
 # --set options, keeps the frame at 0.35 s), bench:CASE:N,N,...[:FORMULATION,...] (warpsph bench
 # on the GPU, with --formulation), basebench:CASE:N,... (the same with the older
 # package under .gpu/base/warpsph, for a baseline measured on the same card in the same call),
-# run:SCENARIO:DX[:KEY=V,...] (a whole run with its report; metrics and log come back).
+# run:SCENARIO:DX[:KEY=V,...] (a whole run with its report; metrics and log come back),
+# flux:DX[:KEY=V,...] (benchmarks/wave_maker_flux.py on the GPU: the wave's energy flux).
 set -u
 mkdir -p /tmp/site /tmp/pkg "$OUT"
 if [ ! -d /tmp/site/warp ]; then
@@ -61,6 +62,15 @@ for step in "$@"; do
         "${sets[@]}" --out "/tmp/run$tag" ) > "$OUT/run_$tag.txt" 2>&1
       tail -5 "$OUT/run_$tag.txt"
       cp /tmp/run$tag/*metrics.json "$OUT/run_${tag}_metrics.json" 2>/dev/null ;;
+    flux:*)
+      spec=${step#flux:}
+      dx=${spec%%:*}
+      extra=""
+      [ "$spec" != "$dx" ] && extra=${spec#*:}
+      tag=$(echo "$dx$extra" | tr -c 'A-Za-z0-9.\n' '_')
+      ( time python3 "$REPO"/benchmarks/wave_maker_flux.py "$dx" "/tmp/flux$tag.h5" --device cuda:0 \
+        ${extra//,/ } ) > "$OUT/flux_$tag.txt" 2>&1
+      tail -9 "$OUT/flux_$tag.txt" ;;
     bench:* | basebench:*)
       # bench:CASE:N,N[:FORMULATION,FORMULATION] (the formulations of warpsph bench --formulation)
       spec=${step#*bench:}

@@ -1,6 +1,7 @@
 """The piston wave maker's energy flux along the flume, against linear theory.
 
     python3 benchmarks/wave_maker_flux.py DX OUT.h5 [KEY=VALUE ...]  # run and report
+    python3 benchmarks/wave_maker_flux.py DX OUT.h5 --device cuda:0 [KEY=VALUE ...]
     python3 benchmarks/wave_maker_flux.py --report OUT.h5             # report an existing run
 
 Runs ``wave_maker_2d`` as ``warpsph run`` builds it (the default preset first, then the
@@ -29,7 +30,7 @@ def levels(depth: float) -> list:
     return [depth * (j + 0.5) / 12 for j in range(LEVELS)]
 
 
-def simulate(dx: float, out: str, sets: list) -> None:
+def simulate(dx: float, out: str, sets: list, device: str = "cpu") -> None:
     from warpsph.catalogue import build_scene
     from warpsph.runner import run
 
@@ -40,7 +41,7 @@ def simulate(dx: float, out: str, sets: list) -> None:
         for j, z in enumerate(levels(depth)):
             scene.add_probe(PressureProbe(f"p_{x:.1f}_{j}", (x, z)))
             scene.add_probe(VelocityProbe(f"u_{x:.1f}_{j}", (x, z)))
-    run(scene, out, quiet=True)
+    run(scene, out, device=device, quiet=True)
 
 
 def report(path: str) -> None:
@@ -75,5 +76,8 @@ if __name__ == "__main__":
     if sys.argv[1] == "--report":
         report(sys.argv[2])
     else:
-        simulate(float(sys.argv[1]), sys.argv[2], sys.argv[3:])
+        rest, device = sys.argv[3:], "cpu"
+        if rest[:1] == ["--device"]:
+            device, rest = rest[1], rest[2:]
+        simulate(float(sys.argv[1]), sys.argv[2], rest, device)
         report(sys.argv[2])

@@ -28,6 +28,11 @@ the shift, the previous values and the surface flag kept in the state; prescribe
 Floating bodies (``features.floating_bodies``, rigid.py): ``advance`` places their particles
 from the body state that ``advance_bodies`` has just moved to t + dt.
 
+One rank of an MPI run (``features.distributed``, ``warpsph.distributed``): ``finish`` integrates
+the halo copies of the neighbouring ranks' particles like its own (the probes read them) but
+leaves them out of the slots' statistics, lost counts and structure forces (their owners count
+them).
+
 Prescribed wall motion: a ``Translate`` body drifts by its window's velocity, x += v(t) dt; an
 ``Oscillate``, ``Rotate`` or ``Tabulated`` body (``features.kinematic_walls``) is placed at
 x(t + dt), v(t + dt) from its shape position (``motion.py``), so a restart continues exactly.
@@ -162,6 +167,7 @@ def make_integration_kernels(features):
         return v
 
     open_boundaries = features.open_boundaries
+    distributed = features.distributed  # an MPI rank: halo copies (warpsph.distributed)
 
     @wp.func
     def free_slot(i: int, s: State) -> bool:
@@ -185,13 +191,17 @@ def make_integration_kernels(features):
                 w.block_torque[block * p.force_body_count + f] = r.moment()
         for i in range(block, s.x.shape[0], p.block_count):
             b = s.body[i]
+            counted = True  # (an MPI rank's halo copy: integrated, not counted, no force)
+            if wp.static(distributed):
+                counted = s.halo[i] == wp.uint8(0)
             if b == LOST:
-                if s.id[i] < p.fluid_count and not free_slot(i, s):  # (a wall: not lost water)
-                    lost += 1
-                if not wp.isfinite(wp.length(s.x[i])):
-                    if nonfinite == 0:
-                        worst = i
-                    nonfinite += 1  # went non-finite and was flagged by the grid: not "lost"
+                if counted:
+                    if s.id[i] < p.fluid_count and not free_slot(i, s):  # (a wall: not lost)
+                        lost += 1
+                    if not wp.isfinite(wp.length(s.x[i])):
+                        if nonfinite == 0:
+                            worst = i
+                        nonfinite += 1  # went non-finite, flagged by the grid: not "lost"
             elif b == FLUID:
                 if wp.static(open_boundaries):  # a buffer particle: drifted only, no statistics
                     if s.zone[i] != ZONE_FLUID:
@@ -205,23 +215,25 @@ def make_integration_kernels(features):
                 rho = s.rho[i]
                 speed = wp.length(v)
                 if not (wp.isfinite(speed) and wp.isfinite(rho) and wp.isfinite(s.x[i][0])):
-                    if nonfinite == 0:
-                        worst = i
-                    nonfinite += 1
+                    if counted:
+                        if nonfinite == 0:
+                            worst = i
+                        nonfinite += 1
                 else:
-                    max_speed = wp.max(max_speed, speed)
-                    deviation = wp.abs(rho / p.rest_density - real(1.0))
-                    if wp.static(surface):  # a particle alone carries no pressure to check
-                        if w.free_surface[i] == wp.uint8(2):
-                            deviation = real(0.0)
-                    if deviation > max_deviation and nonfinite == 0:
-                        worst = i
-                    max_deviation = wp.max(max_deviation, deviation)
-                    min_dt = wp.min(min_dt, w.dt_local[i])
-                    if wp.static(walls):
-                        if w.wall_gap[i] < min_gap:
-                            min_gap = w.wall_gap[i]
-                            gap_index = i
+                    if counted:
+                        max_speed = wp.max(max_speed, speed)
+                        deviation = wp.abs(rho / p.rest_density - real(1.0))
+                        if wp.static(surface):  # a particle alone carries no pressure to check
+                            if w.free_surface[i] == wp.uint8(2):
+                                deviation = real(0.0)
+                        if deviation > max_deviation and nonfinite == 0:
+                            worst = i
+                        max_deviation = wp.max(max_deviation, deviation)
+                        min_dt = wp.min(min_dt, w.dt_local[i])
+                        if wp.static(walls):
+                            if w.wall_gap[i] < min_gap:
+                                min_gap = w.wall_gap[i]
+                                gap_index = i
                     if wp.static(shifting):  # dr = -A h |v| dt grad C (options.Shifting)
                         s.x[i] = s.x[i] - w.shift[i] * (p.shifting_coefficient * speed * dt)
                     if wp.static(transport):  # dr = dt dv~ = dt^2/2 a~ (TransportVelocity)
@@ -231,6 +243,8 @@ def make_integration_kernels(features):
             else:
                 if wp.static(forces):
                     slot = m.body_force_slot[b]
+                    if not counted:
+                        slot = -1
                     if slot >= 0:
                         k = block * p.force_body_count + slot
                         pair_force = w.force[i]

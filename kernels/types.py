@@ -288,6 +288,14 @@ STATE = (
         when=("verlet", "free_surface"),
     ),
     Field(
+        "halo",
+        "uint8",
+        "-",
+        "1: a copy of another MPI rank's particle (integrated, read by the pair passes, left out "
+        "of the statistics and forces; replaced every step, warpsph.distributed); 0: owned",
+        when="distributed",
+    ),
+    Field(
         "zone",
         "int32",
         "-",

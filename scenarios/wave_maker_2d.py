@@ -74,15 +74,17 @@ def group_speed(period: float, depth: float, g: float = G) -> float:
     return 0.5 * c * (1.0 + 2.0 * k * depth / math.sinh(2.0 * k * depth))
 
 
-def window(period: float, depth: float, gauge: float, length: float) -> tuple:
+def window(
+    period: float, depth: float, gauge: float, length: float, waves: float | None = WAVES
+) -> tuple:
     """(start, end) [s] of the measured window at a gauge ``gauge`` [m] from the paddle: from one
     period after the end of the ramp's wave front reaches it (t = ramp + x / c_g + T) for
-    ``WAVES`` periods, ending at the latest one period before the wave reflected at the flume's
-    end (x = ``length``) comes back ((2 length - x) / c_g)."""
+    ``waves`` periods (None: as many as fit), ending at the latest one period before the wave
+    reflected at the flume's end (x = ``length``) comes back ((2 length - x) / c_g)."""
     cg = group_speed(period, depth)
     start = RAMP_PERIODS * period + gauge / cg + period
     back = (2.0 * length - gauge) / cg - period
-    return start, min(start + WAVES * period, back)
+    return start, back if waves is None else min(start + waves * period, back)
 
 
 def build(
@@ -104,8 +106,9 @@ def build(
         stroke [m]: piston stroke S (x = S/2 sin(2 pi t / T), ramped over 2 T). Allowed: > 0.
         length [m]: water length in front of the paddle, to the end wall. Allowed: more than
             5 depths (the farthest gauge is at 4d).
-        end_time [s]: simulated time (0: the end of the nearest gauge's measured window).
-            Allowed: >= 0.
+        end_time [s]: simulated time (0: the end of the nearest gauge's measured window of
+            ``WAVES`` periods). A longer run measures every gauge over more waves, up to one
+            period before the end wall's reflection returns (``report``). Allowed: >= 0.
     """
     from warpsph.scene import require
 
@@ -244,10 +247,15 @@ def report(path, figures: bool = True) -> dict:
         "stroke": stroke,
     }
     gauges = []
+    # a run past the default end (the nearest gauge's WAVES periods) measures every gauge
+    # over as many waves as it holds before the end wall's reflection returns
+    nearest = min(probe.position[0] for probe in scene.probes)
+    default_end = window(period, depth, nearest, length)[1] + 0.05 * period
+    waves = None if scene.end_time > default_end + 1.0e-6 else WAVES
     for probe in scene.probes:
         series = run.series(probe.name, "probes")
         x = probe.position[0]
-        span = window(period, depth, x, length)
+        span = window(period, depth, x, length, waves)
         span = (span[0], min(span[1], float(series.t.max())))
         found = measure(series.t, series["elevation"], span, period)
         gauges.append((probe.name, x, series, span, found))

@@ -64,6 +64,62 @@ def _device_option(parser) -> None:
     )
 
 
+def _ranks_option(parser, what: str) -> None:
+    parser.add_argument(
+        "--ranks",
+        type=int,
+        metavar="N",
+        help=f"run over N MPI processes ({what}): starts `mpiexec -n N` for you (needs the "
+        f"[mpi] extra); the same as `mpiexec -n N warpsph ...`",
+    )
+
+
+def _mpiexec() -> str:
+    """The ``mpiexec`` beside this Python (the mpich wheel's), else the one on PATH."""
+    import shutil
+
+    here = Path(sys.executable).parent / "mpiexec"
+    found = str(here) if here.is_file() else shutil.which("mpiexec")
+    if found is None:
+        raise SceneError(
+            "--ranks: allowed only with an MPI installed (pip install -e '.[mpi]': mpi4py and "
+            "the mpich wheel, which brings mpiexec)"
+        )
+    return found
+
+
+def _start_ranks(args, argv) -> int:
+    """``--ranks N`` outside mpiexec: the same command under ``mpiexec -n N``."""
+    import subprocess
+
+    from .distributed import launched_by_mpiexec
+
+    if args.ranks < 1 or args.ranks > 4096:
+        raise SceneError(f"--ranks={args.ranks}: allowed an integer in [1, 4096]")
+    words = list(sys.argv[1:] if argv is None else argv)
+    rest, skip = [], False
+    for word in words:  # the command without --ranks
+        if skip:
+            skip = False
+            continue
+        if word == "--ranks":
+            skip = True
+            continue
+        if word.startswith("--ranks="):
+            continue
+        rest.append(word)
+    if args.ranks == 1 or launched_by_mpiexec():
+        return main(rest)
+    try:
+        import mpi4py  # noqa: F401
+    except ImportError:
+        raise SceneError(
+            f"--ranks={args.ranks}: allowed only with mpi4py installed (pip install -e '.[mpi]')"
+        ) from None
+    command = [_mpiexec(), "-n", str(args.ranks), sys.executable, "-m", "warpsph.cli", *rest]
+    return subprocess.call(command)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="warpsph",
@@ -89,6 +145,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("scenario", nargs="?", help=SCENARIO_HELP)
     _device_option(run)
+    _ranks_option(run, "the domain cut into N slabs, one per rank (warpsph.distributed)")
     run.add_argument("--dx", type=float, help="particle spacing [m]")
     run.add_argument("--t-end", type=float, help="end time [s]")
     run.add_argument(
@@ -423,6 +480,7 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="as for run")
     study.add_argument("--t-end", type=float, help="end time [s]")
     _device_option(study)
+    _ranks_option(study, "the study's runs spread over N ranks, one run per rank at a time")
     study.add_argument("--out", default="results/study", help="folder (default results/study)")
     study.add_argument(
         "--overwrite", action="store_true", help="replace run files of an earlier study in --out"
@@ -506,6 +564,12 @@ def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "ranks", None) is not None:
+            return _start_ranks(args, argv)
+        from .distributed import rank
+
+        if args.command in ("run", "study") and rank() != 0:
+            return _quiet_rank(args)
         if args.command == "list":
             for name in scenario_names():
                 print(f"{name:24s} {summary_line(name)}")
@@ -645,6 +709,39 @@ def main(argv=None) -> int:
                 return _usage_error(error)
     except USAGE_ERRORS as error:
         return _usage_error(error)
+
+
+def _quiet_rank(args) -> int:
+    """``run``/``study`` on an MPI rank other than 0: the same work, printing nothing and
+    writing no file (rank 0 writes the run file, the log and the report)."""
+    import contextlib
+    import io
+    import warnings
+
+    warnings.simplefilter("ignore")
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        try:
+            if args.command == "study":
+                from .study import run_study
+
+                run_study(
+                    args.scenario,
+                    dxs=args.dx,
+                    levels=args.levels,
+                    vary=args.vary,
+                    sets=args.set,
+                    t_end=args.t_end,
+                    device=args.device,
+                    out=args.out,
+                    threads=args.threads,
+                    overwrite=args.overwrite,
+                )
+                return 0
+            args.no_report = True
+            return _run(args, None)
+        except USAGE_ERRORS:
+            return 2
 
 
 USAGE_ERRORS = (SceneError, ValueError, FileNotFoundError, IndexError, KeyError)

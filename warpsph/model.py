@@ -54,6 +54,7 @@ class Features:
     floating_bodies: bool = False  # some body is Floating (kinematic_walls is then set too)
     floating_contact: bool = False  # ... one with contact (kernels/contact.py)
     open_boundaries: bool = False  # the scene has an Inlet or an Outlet (open_boundary.py)
+    distributed: bool = False  # one rank of an MPI run: halo copies kept (warpsph.distributed)
 
     def __getattr__(self, name: str):
         for key, value in object.__getattribute__(self, "options"):

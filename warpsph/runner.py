@@ -49,11 +49,27 @@ class Simulation:
         restart: dict | None = None,
         model=None,
         announce_phases: bool = False,
+        comm=None,
     ):
+        """``comm``: the MPI ranks to spread the scene over (``warpsph.distributed``); by
+        default MPI.COMM_WORLD when ``mpiexec`` started this process with several ranks, else
+        one process without MPI."""
+        from . import distributed
+
         self.scene = scene
         self.model = build_model(scene) if model is None else model
         quiet = not announce_phases
         count = f"{self.model.particle_count:,}".replace(",", " ")
+        comm = distributed.world() if comm is None else comm
+        if comm is not None:
+            device = distributed.local_device(device, comm)
+            ranks = comm.Get_size()
+            with announce(f"decomposing {count} particles over {ranks} ranks ({device})", quiet):
+                self.solver = distributed.DistributedSolver(
+                    self.model, comm, device, use_graph, restart, threads
+                )
+            self.compile_seconds = self.solver.compile_seconds
+            return
         with announce(f"allocating {count} particles on {device}", quiet):
             self.solver = Solver(
                 self.model, device=device, use_graph=use_graph, restart=restart, threads=threads
@@ -271,6 +287,11 @@ def run(
     non-finite or the health monitor stops it, ``OutputError`` if the disk fills (every
     committed frame stays readable).
     """
+    from .distributed import world
+
+    comm = world()
+    if comm is not None and comm.Get_rank() != 0:  # an MPI run: rank 0 writes and reports
+        out, quiet, log = None, True, None
     appending = restart and source is None
     lock = None
     own_log = None
@@ -554,7 +575,7 @@ def _advance(simulation: Simulation, recorder, out, quiet: bool, stop=None) -> R
             if not reached:
                 stopped = stop()
                 break
-            if not warned and stats["max_speed"] > 0.1 * c0:
+            if not warned and stats["max_speed"] > 0.1 * c0 and simulation.fields() is not None:
                 fast = fastest_connected(simulation.fields(), model, 0.1 * c0)
                 if fast is not None:  # (spray in free flight alone: no warning)
                     warned = True

@@ -337,6 +337,12 @@ class Solver:
     def _launch_step(self, src, dst, mark=None):
         """Launch one step; ``mark(phase)``, if given, is called after each phase (the
         benchmark's per-phase timer: it synchronises, so never inside a graph capture)."""
+        self._launch_passes(src, dst, mark)
+        self._launch_clock(dst, mark)
+
+    def _launch_passes(self, src, dst, mark=None):
+        """The step up to its reduction slots: integration, grid, pair passes, the second half
+        kick and the slots' fold (what an MPI run reduces over ranks before the clock)."""
         k, p, w, n = self.kernels, self.params, self.scratch, self.particle_count
         clock = self.clock
         mark = mark or (lambda phase: None)
@@ -390,6 +396,12 @@ class Solver:
             wp.launch(k.fold, slots, inputs=[w, p, clock, count, slots])
             count = slots
         mark("integration")
+
+    def _launch_clock(self, dst, mark=None):
+        """The step's end: the clock (dt, time, health monitor, series rows) from the reduction
+        slots, then the probes."""
+        k, p, w, clock, tables = self.kernels, self.params, self.scratch, self.clock, self.tables
+        mark = mark or (lambda phase: None)
         wp.launch(k.advance_clock, 1, inputs=[tables, w, p, clock, self.counters, self.stats])
         mark("dt reduction and clock")
         if k.sample_probes is not None:
@@ -469,6 +481,48 @@ class Solver:
         wp.synchronize_device(self.device)
         self.compile_seconds = time.perf_counter() - start
         return self.compile_seconds
+
+    def prepare_distributed(self) -> float:
+        """``prepare`` for one rank of an MPI run (``warpsph.distributed``): the step captured
+        as two graphs per state, the passes up to the reduction slots and the clock, so that
+        the slots can be reduced over ranks in between; returns the seconds it took."""
+        start = time.perf_counter()
+        with wp.ScopedDevice(self.device):
+            for module in self.kernels.modules():
+                module.load(self.device)
+            w = self.scratch
+            wp.utils.radix_sort_pairs(
+                w.sort_keys, w.sort_index, self.particle_count, end_bit=self.key_bits
+            )
+            self.part_graphs = {}
+            if self.use_graph and self.threads == 1:
+                for src in (0, 1):
+                    src_state, dst_state = self.states[src], self.states[1 - src]
+                    with wp.ScopedCapture(device=self.device) as capture:
+                        self._launch_passes(src_state, dst_state)
+                    self.part_graphs[("passes", src)] = capture.graph
+                    with wp.ScopedCapture(device=self.device) as capture:
+                        self._launch_clock(dst_state)
+                    self.part_graphs[("clock", src)] = capture.graph
+        wp.synchronize_device(self.device)
+        self.compile_seconds = time.perf_counter() - start
+        return self.compile_seconds
+
+    def replay_passes(self, src: int) -> None:
+        """The step from state ``src`` up to its reduction slots (``prepare_distributed``)."""
+        graph = self.part_graphs.get(("passes", src))
+        if graph is not None:
+            wp.capture_launch(graph)
+        else:
+            self._launch_passes(self.states[src], self.states[1 - src])
+
+    def replay_clock(self, src: int) -> None:
+        """The clock and probes of the step from state ``src`` (``prepare_distributed``)."""
+        graph = self.part_graphs.get(("clock", src))
+        if graph is not None:
+            wp.capture_launch(graph)
+        else:
+            self._launch_clock(self.states[1 - src])
 
     def advance_to(self, target: float, should_stop=None, on_batch=None) -> bool:
         """Step until the simulated time equals ``target`` exactly (or the run halts). With

@@ -1,0 +1,760 @@
+"""Domain decomposition over MPI ranks (mpi4py; ``pip install -e ".[mpi]"``).
+
+``mpiexec -n N warpsph run SCENARIO ...`` (or ``warpsph run SCENARIO --ranks N``, which starts
+that) cuts the domain into N slabs along the longest axis of the particles' box, balanced by
+fluid-particle count, each rank stepping its slab on its own device (``cpu``, or
+``cuda:<local rank>`` for ``--device cuda``).
+
+**Deep halo, one exchange per step.** Each rank holds the particles it owns (those in its slab)
+and copies of every other rank's particles within H of its slab,
+
+  H = (P + 1.25) 2h,   P = the pair passes of a step (density, wall state, interaction, ...),
+
+so that the chain of pair passes of one step (a wall state reads the fluid within 2h, the
+interaction reads the wall states within 2h, ...) never reaches past the copies, and the probes
+(2h) too: every owned particle's step is the step it would take with all particles present. The
+copies are integrated with the rest (the kernels are unchanged) and left out of the statistics,
+lost counts and structure forces (``kernels.types`` State field ``halo``, feature
+``distributed``). Per step, on every rank:
+
+1. the step up to its reduction slots (``Solver._launch_passes``: one captured graph);
+2. the slots reduced over ranks (min stable step, max |v|, max density deviation, the min wall
+   gap; non-finite and lost counts, structure forces and torques summed in rank order) and
+   written back, so the clock (dt, time, health monitor), the force series and the floating
+   bodies' motion are the same on every rank;
+3. the clock and the probes (``Solver._launch_clock``: a second graph);
+4. the exchange: owned particles that left the slab go to their new owner, every rank receives
+   fresh copies of its halo (MPI ``alltoall``), and the local arrays are put in particle-id
+   order, so that the next step's stable sort orders every cell's particles by id on any rank
+   count: the pair sums run in the same order, and an owned particle's state is bit-identical
+   to the one-rank run of the same path (the force sums differ in rounding: partial sums per
+   rank).
+
+The slabs are re-balanced (new cuts at the fluid count's quantiles, from a histogram reduced over
+ranks) when the most loaded rank holds more than ``1 + rebalance_tolerance`` times the mean,
+checked every ``rebalance_interval`` steps; a rank whose particles outgrow its arrays
+re-allocates them (capacity 1.25 x what it holds). Output: at each frame time the ranks gather
+their owned particles to rank 0 (ordered by id), which writes the one run file with the serial
+recorder (h5py's MPI driver needs a parallel HDF5 build, which no PyPI wheel of h5py has: a
+frame is 44-56 bytes a particle, and gathering it costs one message per rank per frame, measured
+in docs/performance.md). Each probe is read from the rank whose slab holds its point.
+Not distributed (refused with one line): open boundaries (their free slots and new ids are one
+rank's).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+
+import numpy as np
+import warp as wp
+
+from .kernels.types import (
+    CLOCK_SLOTS,
+    DT_STABLE,
+    HALTED,
+    LOST,
+    STAT_WORST_INDEX,
+    STEP,
+    TARGET,
+    TIME,
+)
+
+RANK_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS")
+"""Environment variables an MPI launcher (MPICH's hydra, Open MPI, PMIx) sets: their presence
+means the process was started by ``mpiexec``."""
+
+DEFAULT_REBALANCE_TOLERANCE = 0.1
+DEFAULT_REBALANCE_INTERVAL = 200
+HISTOGRAM_BINS = 4096
+PROGRESS_SECONDS = 0.5
+
+
+def launched_by_mpiexec() -> bool:
+    """Whether this process runs under ``mpiexec`` with more than one rank."""
+    for name in RANK_VARIABLES:
+        value = os.environ.get(name)
+        if value is not None:
+            try:
+                return int(value) > 1
+            except ValueError:
+                return True
+    return False
+
+
+def world():
+    """MPI.COMM_WORLD when started by ``mpiexec`` with several ranks, else None (mpi4py is
+    imported only then: a plain run never initialises MPI)."""
+    if not launched_by_mpiexec():
+        return None
+    try:
+        from mpi4py import MPI
+    except ImportError as error:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "mpiexec started warpsph but mpi4py is not installed: pip install -e '.[mpi]'"
+        ) from error
+    comm = MPI.COMM_WORLD
+    return comm if comm.Get_size() > 1 else None
+
+
+def rank() -> int:
+    """This process's MPI rank (0 outside MPI)."""
+    comm = world()
+    return 0 if comm is None else comm.Get_rank()
+
+
+def local_device(device: str, comm) -> str:
+    """``cuda`` (or ``cuda:0``) on rank r: ``cuda:<local rank mod GPUs>``; ``cpu`` stays."""
+    if not device.startswith("cuda"):
+        return device
+    local = comm.Split_type(_shared_type()).Get_rank()
+    count = max(wp.get_cuda_device_count(), 1)
+    return f"cuda:{local % count}"
+
+
+def _shared_type():
+    from mpi4py import MPI
+
+    return MPI.COMM_TYPE_SHARED
+
+
+def pair_passes(kernels) -> int:
+    """Pair passes of one step whose results a later pass reads (the halo depth's P)."""
+    names = ("density_gradient", "density_pass", "wall_state", "interaction", "fused_pass")
+    names += ("contact",)
+    return sum(getattr(kernels, name) is not None for name in names)
+
+
+@dataclasses.dataclass
+class Slabs:
+    """Cuts along ``axis``: rank r owns lo <= x[axis] < hi with (lo, hi) = cuts[r], cuts[r+1]
+    (the outer cuts are -inf and +inf, or the domain's ends on a periodic axis)."""
+
+    axis: int
+    cuts: np.ndarray  # (ranks + 1,) [m]
+    halo: float  # [m]
+    period: float  # the domain's length along axis if periodic there, else 0 [m]
+
+    def owner(self, c: np.ndarray) -> np.ndarray:
+        """The rank that owns each coordinate."""
+        inner = self.cuts[1:-1]
+        return np.searchsorted(inner, c, side="right").astype(np.int64)
+
+    def near(self, c: np.ndarray, q: int) -> np.ndarray:
+        """Whether each coordinate lies in rank q's slab or within ``halo`` of it."""
+        lo, hi = self.cuts[q], self.cuts[q + 1]
+        gap = np.maximum(np.maximum(lo - c, c - hi), 0.0)
+        if self.period > 0.0:
+            for shift in (-self.period, self.period):
+                s = c + shift
+                gap = np.minimum(gap, np.maximum(np.maximum(lo - s, s - hi), 0.0))
+        return gap < self.halo
+
+
+def balanced_cuts(c: np.ndarray, ranks: int, lo: float, hi: float, periodic: bool) -> np.ndarray:
+    """Cuts at the quantiles of the coordinates ``c`` (equal counts per slab)."""
+    inner = (
+        np.quantile(c, np.arange(1, ranks) / ranks)
+        if len(c)
+        else np.linspace(lo, hi, ranks + 1)[1:-1]
+    )
+    ends = (lo, hi) if periodic else (-np.inf, np.inf)
+    return np.concatenate([[ends[0]], np.asarray(inner, dtype=np.float64), [ends[1]]])
+
+
+class _LocalModel:
+    """The global model seen with another particle count (a rank's capacity) and the
+    ``distributed`` feature: every table (by id) and constant is the global one."""
+
+    def __init__(self, model, capacity: int, features):
+        self._model = model
+        self.particle_count = capacity
+        self.features = features
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+
+class DistributedSolver:
+    """One rank's part of an MPI run; the interface of ``Solver`` that ``runner`` uses
+    (``advance_to``, ``fields``, ``take_series``, ``statistics``, ``failure``, the clock's
+    properties), every call collective (every rank makes it, in the same order).
+
+    ``restart``: a frame (global arrays, any order) as for ``Solver``. ``comm``: the ranks
+    (mpi4py communicator; ``COMM_SELF`` runs the same path on one rank, the reference of the
+    bit-identity test)."""
+
+    def __init__(
+        self,
+        model,
+        comm,
+        device: str = "cpu",
+        use_graph: bool = True,
+        restart: dict | None = None,
+        threads: int | None = None,
+        rebalance_tolerance: float = DEFAULT_REBALANCE_TOLERANCE,
+        rebalance_interval: int = DEFAULT_REBALANCE_INTERVAL,
+    ):
+        from .scene import SceneError
+
+        if model.features.open_boundaries:
+            raise SceneError(
+                "ranks: open boundaries (Inlet/Outlet) do not run over MPI ranks yet; allowed: "
+                "1 rank for a scene with open boundaries"
+            )
+        self.comm = comm
+        self.rank, self.size = comm.Get_rank(), comm.Get_size()
+        self.model = model
+        self.global_count = model.particle_count
+        self.features = dataclasses.replace(model.features, distributed=True)
+        self.device_name = device
+        self.use_graph = use_graph
+        if threads is None and device == "cpu" and self.size > 1:  # the node's cores, shared
+            from .solver import available_cores
+
+            sharing = comm.Split_type(_shared_type()).Get_size()
+            threads = max(1, available_cores() // sharing)
+        self.threads_wanted = threads
+        self.rebalance_tolerance = rebalance_tolerance
+        self.rebalance_interval = rebalance_interval
+        self.exchange_seconds = 0.0  # host time in exchanges and reductions [s]
+        self.step_seconds = 0.0  # time in the step's graphs [s]
+        self.exchanged_particles = 0  # copies and migrants received, summed over steps
+        self.local_steps = 0
+        self.rebalances = 0
+        self.reallocations = 0
+        frame = restart if restart is not None else self._initial_frame()
+        x = np.asarray(frame["x"], dtype=np.float64)
+        body = np.asarray(frame["body"])
+        lo, hi = model.domain_lo, model.domain_hi
+        alive = body != LOST
+        extent = x[alive].max(axis=0) - x[alive].min(axis=0)
+        axis = int(np.argmax(extent))
+        periodic = bool(model.features.periodic[axis]) if model.features.periodic else False
+        fluid = body == -1  # FLUID
+        cuts = balanced_cuts(x[fluid, axis], self.size, float(lo[axis]), float(hi[axis]), periodic)
+        from .kernels import step_kernels
+
+        passes = pair_passes(step_kernels(self.features))
+        support = model.constants["support_radius"]
+        self.slabs = Slabs(
+            axis,
+            cuts,
+            (passes + 1.25) * support,
+            float(hi[axis] - lo[axis]) if periodic else 0.0,
+        )
+        self.frame_attributes = {
+            name: frame[name]
+            for name in ("time", "step", "dt_stable", "next_sample", "dt_prev", "rigid_state")
+            if name in frame
+        }
+        local = self._select(frame)
+        self.solver = None
+        self._series = {"force": [], "body": [], "probes": []}
+        self._allocate(local, self.frame_attributes)
+        self._fields = None
+        self._failure = None
+        self._pending_series = {}
+        self._gather()  # (the first frame: what the run file starts with)
+
+    # -- set-up ---------------------------------------------------------------------------------
+    def _initial_frame(self) -> dict:
+        m = self.model
+        n = m.particle_count
+        frame = {
+            "x": m.positions,
+            "v": m.velocities,
+            "rho": m.densities,
+            "body": m.bodies,
+            "id": np.arange(n, dtype=np.int32),
+            "a": np.zeros_like(m.positions),
+            "time": 0.0,
+            "step": 0,
+            "dt_stable": 0.0,
+            "next_sample": 0.0,
+        }
+        if m.rigid is not None:
+            frame["rigid_state"] = m.rigid["state"]
+        return frame
+
+    def _select(self, frame: dict) -> dict:
+        """This rank's owned particles and halo copies from a global frame."""
+        from .kernels.types import state_fields
+
+        fields = {k: v for k, v in state_fields(self.features).items() if k != "halo"}
+        n = len(frame["id"])
+        dim = self.model.features.dim
+        arrays = {}
+        for name, annotation in fields.items():
+            if name in frame:
+                arrays[name] = np.asarray(frame[name])
+            elif name == "rho_back":
+                arrays[name] = np.asarray(frame["rho"])
+            else:  # (plate frames: the solver takes them from the model by id)
+                vector = wp.types.type_size(annotation.dtype) > 1
+                arrays[name] = np.zeros((n, dim) if vector else (n,))
+        c = np.asarray(frame["x"], dtype=np.float64)[:, self.slabs.axis]
+        alive = np.asarray(frame["body"]) != LOST
+        owner = self.slabs.owner(c)
+        # lost particles: owned by the rank their last position names
+        mine = owner == self.rank
+        near = alive & ~mine & self.slabs.near(c, self.rank)
+        keep = mine | near
+        out = {name: values[keep] for name, values in arrays.items()}
+        out["halo"] = near[keep].astype(np.uint8)
+        order = np.argsort(out["id"], kind="stable")
+        return {name: values[order] for name, values in out.items()}
+
+    def _allocate(self, local: dict, attributes: dict) -> None:
+        """A solver whose arrays hold ``local`` (1.25 x its count, at least 64 free slots)."""
+        from .solver import Solver
+
+        count = len(local["id"])
+        capacity = max(int(math.ceil(1.25 * count)), count + 64)
+        if self.size == 1:
+            capacity = count  # (one rank holds everything, always)
+        old = self.solver
+        if old is not None:
+            self._drain(old)
+        restart = dict(attributes)
+        restart.update(self._padded(local, capacity))
+        model = _LocalModel(self.model, capacity, self.features)
+        self.solver = Solver(
+            model,
+            device=self.device_name,
+            use_graph=self.use_graph,
+            restart=restart,
+            threads=self.threads_wanted,
+        )
+        self.capacity = capacity
+        self.compile_seconds = self.solver.prepare_distributed()
+
+    def _padded(self, local: dict, capacity: int) -> dict:
+        """``local`` followed by free slots up to ``capacity`` (body LOST, halo 1: never a
+        neighbour, never counted, dropped at the next exchange)."""
+        count = len(local["id"])
+        out = {}
+        for name, values in local.items():
+            pad = np.zeros((capacity - count, *values.shape[1:]), dtype=values.dtype)
+            if name == "body":
+                pad[:] = LOST
+            elif name == "halo":
+                pad[:] = 1
+            elif name in ("rho", "rho_back", "rho_prev"):
+                pad[:] = self.model.constants["rest_density"]
+            out[name] = np.concatenate([values, pad])
+        return out
+
+    # -- the step loop --------------------------------------------------------------------------
+    def advance_to(self, target: float, should_stop=None, on_batch=None) -> bool:
+        """Step every rank until the clock reaches ``target`` (or the run halts, or
+        ``should_stop`` returns true on some rank); then gather the frame, the series and the
+        failure on rank 0. Returns whether ``target`` was reached."""
+        s = self.solver
+        with wp.ScopedDevice(s.device):
+            wp.launch(s.kernels.set_target, 1, inputs=[s.clock, s.counters, float(target)])
+        last = time.perf_counter()
+        stop = False
+        while True:
+            clock, counters = self.solver.clock.numpy(), self.solver.counters.numpy()
+            if counters[HALTED] or clock[TIME] >= clock[TARGET] or stop:
+                break
+            poll = False
+            now = time.perf_counter()
+            if now - last >= PROGRESS_SECONDS:
+                last = now
+                poll = True
+                if on_batch is not None:
+                    on_batch(float(clock[TIME]), float(clock[DT_STABLE]))
+            asked = bool(poll and should_stop is not None and should_stop())
+            stop = self._one_step(asked)
+            if self.local_steps % self.rebalance_interval == 0:
+                self._maybe_rebalance()
+        clock = self.solver.clock.numpy()
+        self._gather()
+        return bool(clock[TIME] >= clock[TARGET]) and not stop
+
+    def _one_step(self, stop_asked: bool) -> bool:
+        s = self.solver
+        src, dst = s.current, 1 - s.current
+        started = time.perf_counter()
+        with wp.ScopedDevice(s.device):
+            s.replay_passes(src)
+            wp.synchronize_device(s.device)
+            middle = time.perf_counter()
+            stop = self._reduce_slots(stop_asked)
+            reduced = time.perf_counter()
+            s.replay_clock(src)
+            s.current = dst
+            counters = s.counters.numpy()
+            s._drain_series(counters)
+            done = time.perf_counter()
+            self._exchange()
+        ended = time.perf_counter()
+        self.step_seconds += (middle - started) + (done - reduced)
+        self.exchange_seconds += (reduced - middle) + (ended - done)
+        self.local_steps += 1
+        return stop
+
+    def _slot_arrays(self):
+        w = self.solver.scratch
+        names = (
+            "block_min_dt",
+            "block_max_speed",
+            "block_max_density_deviation",
+            "block_nonfinite",
+            "block_lost",
+            "block_worst_index",
+            "block_min_gap",
+            "block_gap_index",
+        )
+        return w, names
+
+    def _reduce_slots(self, stop_asked: bool) -> bool:
+        """Reduce this step's slots over ranks and write the result into slot 0 (the others
+        neutral), so that every rank's clock kernel sees the global step. Returns whether some
+        rank asked to stop."""
+        s = self.solver
+        p = s.params
+        w, names = self._slot_arrays()
+        slots = min(p.block_count, p.fold_count)
+        host = {name: getattr(w, name).numpy()[:slots] for name in names}
+        bodies = int(p.force_body_count) if self.model.features.force_bodies else 0
+        forces = torques = None
+        if bodies:
+            forces = w.block_force.numpy()[: slots * bodies].reshape(slots, bodies, -1)
+            torques = w.block_torque.numpy()[: slots * bodies].reshape(slots, bodies, -1)
+            forces = forces.astype(np.float64).sum(axis=0)
+            torques = torques.astype(np.float64).sum(axis=0)
+        deviation = host["block_max_density_deviation"]
+        gap = host["block_min_gap"]
+        worst_slot = int(np.argmax(deviation))
+        gap_slot = int(np.argmin(gap))
+        mine = np.array(
+            [
+                float(host["block_min_dt"].min()),
+                float(host["block_max_speed"].max()),
+                float(deviation[worst_slot]),
+                float(host["block_nonfinite"].sum()),
+                float(host["block_lost"].sum()),
+                float(gap[gap_slot]),
+                1.0 if stop_asked else 0.0,
+            ]
+        )
+        row = mine if forces is None else np.concatenate([mine, forces.ravel(), torques.ravel()])
+        table = np.empty((self.size, len(row)))
+        self.comm.Allgather(row, table)
+        worst_rank = int(np.argmax(table[:, 2]))
+        gap_rank = int(np.argmin(table[:, 5]))
+        first = worst_slot if worst_rank == self.rank else -1
+        gap_first = gap_slot if gap_rank == self.rank else -1
+        values = {
+            "block_min_dt": table[:, 0].min(),
+            "block_max_speed": table[:, 1].max(),
+            "block_max_density_deviation": table[worst_rank, 2],
+            "block_nonfinite": table[:, 3].sum(),
+            "block_lost": table[:, 4].sum(),
+            "block_min_gap": table[gap_rank, 5],
+            "block_worst_index": host["block_worst_index"][first] if first >= 0 else -1,
+            "block_gap_index": host["block_gap_index"][gap_first] if gap_first >= 0 else -1,
+        }
+        neutral = {
+            "block_min_dt": 1.0e30,
+            "block_max_speed": 0.0,
+            "block_max_density_deviation": 0.0,
+            "block_nonfinite": 0,
+            "block_lost": 0,
+            "block_min_gap": 1.0e30,
+            "block_worst_index": -1,
+            "block_gap_index": -1,
+        }
+        for name in names:
+            array = getattr(w, name)
+            data = np.full(slots, neutral[name], dtype=host[name].dtype)
+            data[0] = values[name]
+            _write(array, data, 0)
+        if bodies:
+            width_f = forces.shape[1]
+            width_t = torques.shape[1]
+            base = len(mine)
+            total_f = table[:, base : base + bodies * width_f].sum(axis=0)
+            total_t = table[:, base + bodies * width_f :].sum(axis=0)
+            f = np.zeros((slots, bodies, width_f))
+            t = np.zeros((slots, bodies, width_t))
+            f[0] = total_f.reshape(bodies, width_f)
+            t[0] = total_t.reshape(bodies, width_t)
+            real = w.block_force.numpy().dtype
+            _write(w.block_force, f.reshape(slots * bodies, width_f).astype(real), 0)
+            _write(w.block_torque, t.reshape(slots * bodies, width_t).astype(real), 0)
+        return bool(table[:, 6].max() > 0.0)
+
+    # -- exchange -------------------------------------------------------------------------------
+    def _state_arrays(self) -> dict:
+        s = self.solver.states[self.solver.current]
+        return {name: getattr(s, name) for name in self.solver.kernels.State.vars}
+
+    def _exchange(self) -> None:
+        """Migrants to their owners, fresh halo copies from every rank, id order (module doc)."""
+        arrays = self._state_arrays()
+        host = {name: array.numpy() for name, array in arrays.items()}
+        halo = host["halo"]
+        body = host["body"]
+        owned = halo == 0
+        alive = body != LOST
+        c = host["x"][:, self.slabs.axis].astype(np.float64)
+        movers = owned & alive
+        mover_index = np.flatnonzero(movers)
+        mc = c[mover_index]
+        packs = []
+        for q in range(self.size):
+            if q == self.rank:
+                packs.append(None)
+                continue
+            pick = mover_index[self.slabs.near(mc, q)]
+            packs.append({name: values[pick] for name, values in host.items()})
+        received = self.comm.alltoall(packs)
+        mine = self.slabs.owner(c) == self.rank
+        stay = owned & (~alive | mine)
+        # a particle that left for another rank stays here as a copy where it is still near
+        # (its new owner sends it from the next exchange on)
+        left = movers & ~mine
+        left[left] = self.slabs.near(c[left], self.rank)
+        parts = [{name: values[stay | left] for name, values in host.items()}]
+        parts[0]["halo"] = left[stay | left].astype(np.uint8)
+        for q, pack in enumerate(received):
+            if q == self.rank or pack is None or len(pack["id"]) == 0:
+                continue
+            rc = pack["x"][:, self.slabs.axis].astype(np.float64)
+            pack = dict(pack)
+            pack["halo"] = (self.slabs.owner(rc) != self.rank).astype(np.uint8)
+            self.exchanged_particles += len(pack["id"])
+            parts.append(pack)
+        local = {name: np.concatenate([p[name] for p in parts]) for name in host}
+        order = np.argsort(local["id"], kind="stable")
+        local = {name: values[order] for name, values in local.items()}
+        count = len(local["id"])
+        if count > self.capacity:
+            self.reallocations += 1
+            self._allocate(local, self._clock_attributes())
+            return
+        padded = self._padded(local, self.capacity)
+        for name, array in arrays.items():
+            _write(array, padded[name], 0)
+
+    def _clock_attributes(self) -> dict:
+        s = self.solver
+        attributes = {
+            "time": s.time,
+            "step": s.steps,
+            "dt_stable": s.stable_dt,
+            "next_sample": s.next_sample,
+            "dt_prev": s.dt_prev,
+        }
+        rigid = s.rigid_state()
+        if rigid is not None:
+            attributes["rigid_state"] = rigid
+        return attributes
+
+    def _maybe_rebalance(self) -> None:
+        """New cuts at the owned fluid's quantiles when the load is off by more than the
+        tolerance (the next exchange moves the particles to their new owners)."""
+        host = {name: array.numpy() for name, array in self._state_arrays().items()}
+        fluid = (host["halo"] == 0) & (host["body"] == -1)
+        c = host["x"][fluid, self.slabs.axis].astype(np.float64)
+        counts = np.array(self.comm.allgather(len(c)), dtype=np.float64)
+        if counts.mean() <= 0.0 or counts.max() <= (1.0 + self.rebalance_tolerance) * counts.mean():
+            return
+        lo = self.comm.allreduce(float(c.min()) if len(c) else np.inf, op=_op("MIN"))
+        hi = self.comm.allreduce(float(c.max()) if len(c) else -np.inf, op=_op("MAX"))
+        edges = np.linspace(lo, hi, HISTOGRAM_BINS + 1)
+        histogram = np.histogram(c, bins=edges)[0].astype(np.float64)
+        total = np.empty_like(histogram)
+        self.comm.Allreduce(histogram, total, op=_op("SUM"))
+        cumulative = np.cumsum(total) / total.sum()
+        inner = [
+            edges[1 + int(np.searchsorted(cumulative, k / self.size))] for k in range(1, self.size)
+        ]
+        cuts = self.slabs.cuts.copy()
+        cuts[1:-1] = np.maximum.accumulate(np.asarray(inner))
+        self.slabs = dataclasses.replace(self.slabs, cuts=cuts)
+        self.rebalances += 1
+        self._exchange()
+
+    # -- gathering (collective, once per advance_to) ----------------------------------------------
+    def _drain(self, solver) -> None:
+        counters = solver.counters.numpy()
+        solver._drain_series(counters)
+        for (group, name), rows in solver.take_series().items():
+            self._pending_series.setdefault((group, name), []).append(rows)
+
+    def _gather(self) -> None:
+        """The owned particles of every rank on rank 0 (by id), the series (each probe from the
+        rank that owns its point), the failure."""
+        self._drain(self.solver)
+        local = self.solver.fields()
+        owned = local["halo"] == 0
+        mine = {name: values[owned] for name, values in local.items() if name != "halo"}
+        parts = self.comm.gather(mine, root=0)
+        failure = self.solver.failure()
+        if failure is not None:
+            failure.pop("state", None)
+        failures = self.comm.gather(failure, root=0)
+        series = self.comm.gather(self._pending_series, root=0)
+        self._pending_series = {}
+        if self.rank != 0:
+            self._fields, self._series_out = None, {}
+            self._failure = self.comm.bcast(None, root=0)  # (the same halt on every rank)
+            return
+        joined = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+        order = np.argsort(joined["id"], kind="stable")
+        self._fields = {name: values[order] for name, values in joined.items()}
+        chosen = None
+        for candidate in failures:
+            if candidate is not None and (chosen is None or candidate["particle_id"] >= 0):
+                chosen = candidate
+        self.comm.bcast(chosen, root=0)
+        if chosen is not None:
+            chosen["state"] = self._fields
+        self._failure = chosen
+        self._series_out = self._combine_series(series)
+
+    def _combine_series(self, series: list) -> dict:
+        out = {}
+        keys = series[0].keys()
+        for key in keys:
+            group, name = key
+            per_rank = [np.concatenate(s[key]) if key in s and s[key] else None for s in series]
+            if group != "probes":
+                out[key] = per_rank[0]  # the same rows on every rank (global slot sums)
+                continue
+            rows = per_rank[0].copy()
+            owners = self._probe_owners(name, per_rank)
+            for r, rank_rows in enumerate(per_rank):
+                pick = owners == r
+                if rank_rows is not None and pick.any():
+                    rows[pick] = rank_rows[pick]
+            out[key] = rows
+        return out
+
+    def _probe_owners(self, name: str, per_rank: list) -> np.ndarray:
+        """Per sample row, the rank whose slab holds the probe's point (a wave gauge across a
+        cut of its own axis: the rank whose slab holds the surface it reports)."""
+        probe = next(p for p in self.model.scene.probes if p.name == name)
+        axis = self.slabs.axis
+        rows = len(per_rank[0])
+        position = list(probe.position)
+        if axis < len(position):
+            return np.full(rows, int(self.slabs.owner(np.array([position[axis]]))[0]))
+        owners = np.zeros(rows, dtype=np.int64)  # a gauge's vertical line cut by the slabs
+        for r, rank_rows in enumerate(per_rank):
+            values = rank_rows[:, 1]
+            inside = np.isfinite(values) & (self.slabs.owner(values) == r)
+            owners[inside] = r
+        return owners
+
+    # -- what runner reads (every rank calls; rank 0's are the run's) -----------------------------
+    def fields(self) -> dict:
+        return self._fields
+
+    def take_series(self) -> dict:
+        out, self._series_out = getattr(self, "_series_out", {}), {}
+        return out
+
+    def failure(self) -> dict | None:
+        return self._failure
+
+    def statistics(self) -> dict:
+        return self.solver.statistics()
+
+    def series_columns(self) -> dict:
+        return self.solver.series_columns()
+
+    def rigid_state(self):
+        return self.solver.rigid_state()
+
+    def open_counts(self):
+        return None
+
+    def floating_bodies(self) -> list:
+        return self.solver.floating_bodies()
+
+    @property
+    def device(self) -> str:
+        return self.solver.device
+
+    @property
+    def threads(self) -> int:
+        return self.solver.threads
+
+    @property
+    def time(self) -> float:
+        return self.solver.time
+
+    @property
+    def steps(self) -> int:
+        return self.solver.steps
+
+    @property
+    def stable_dt(self) -> float:
+        return self.solver.stable_dt
+
+    @property
+    def next_sample(self) -> float:
+        return self.solver.next_sample
+
+    @property
+    def dt_prev(self) -> float:
+        return self.solver.dt_prev
+
+    @property
+    def halted(self) -> bool:
+        return self.solver.halted
+
+    def step(self, count: int, mark=None) -> None:
+        """``count`` steps (the benchmark's entry; ``mark`` is not timed per phase here)."""
+        for _ in range(count):
+            self._one_step(False)
+
+    def communication(self) -> dict:
+        """Wall time in the step's graphs and in the exchange and reductions (host, MPI), the
+        steps, the copies received per step, re-balances and re-allocations of this rank."""
+        steps = max(self.local_steps, 1)
+        return {
+            "rank": self.rank,
+            "ranks": self.size,
+            "steps": self.local_steps,
+            "step_seconds": self.step_seconds,
+            "exchange_seconds": self.exchange_seconds,
+            "exchange_share": self.exchange_seconds
+            / max(self.exchange_seconds + self.step_seconds, 1e-30),
+            "received_per_step": self.exchanged_particles / steps,
+            "capacity": self.capacity,
+            "halo_width_m": self.slabs.halo,
+            "axis": self.slabs.axis,
+            "cuts": self.slabs.cuts.tolist(),
+            "rebalances": self.rebalances,
+            "reallocations": self.reallocations,
+        }
+
+
+def _write(array, data: np.ndarray, offset: int) -> None:
+    """array[offset:offset + len(data)] = data (in place on the CPU, a copy to a GPU)."""
+    if array.device.is_cpu:
+        view = array.numpy()
+        view[offset : offset + len(data)] = data
+    else:
+        host = array.numpy()
+        host[offset : offset + len(data)] = data
+        array.assign(host)
+
+
+def _op(name: str):
+    from mpi4py import MPI
+
+    return getattr(MPI, name)
+
+
+_ = (CLOCK_SLOTS, STAT_WORST_INDEX, STEP)  # (the clock's layout: kernels.types)
