@@ -52,16 +52,7 @@ import time
 import numpy as np
 import warp as wp
 
-from .kernels.types import (
-    CLOCK_SLOTS,
-    DT_STABLE,
-    HALTED,
-    LOST,
-    STAT_WORST_INDEX,
-    STEP,
-    TARGET,
-    TIME,
-)
+from .kernels.types import DT_STABLE, HALTED, LOST, TARGET, TIME
 
 RANK_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS")
 """Environment variables an MPI launcher (MPICH's hydra, Open MPI, PMIx) sets: their presence
@@ -98,6 +89,16 @@ def world():
         ) from error
     comm = MPI.COMM_WORLD
     return comm if comm.Get_size() > 1 else None
+
+
+def resolve(comm):
+    """The communicator a run uses: ``None`` = ``world()`` (MPI when mpiexec started several
+    ranks), ``False`` = none (one process, whatever started it), else ``comm`` itself."""
+    if comm is None:
+        return world()
+    if comm is False:
+        return None
+    return comm
 
 
 def rank() -> int:
@@ -224,6 +225,7 @@ class DistributedSolver:
         self.step_seconds = 0.0  # time in the step's graphs [s]
         self.exchanged_particles = 0  # copies and migrants received, summed over steps
         self.local_steps = 0
+        self.migrated = 0  # particles received to own (they crossed a cut)
         self.rebalances = 0
         self.reallocations = 0
         frame = restart if restart is not None else self._initial_frame()
@@ -531,6 +533,7 @@ class DistributedSolver:
             pack = dict(pack)
             pack["halo"] = (self.slabs.owner(rc) != self.rank).astype(np.uint8)
             self.exchanged_particles += len(pack["id"])
+            self.migrated += int(np.count_nonzero(pack["halo"] == 0))
             parts.append(pack)
         local = {name: np.concatenate([p[name] for p in parts]) for name in host}
         order = np.argsort(local["id"], kind="stable")
@@ -731,6 +734,7 @@ class DistributedSolver:
             "exchange_share": self.exchange_seconds
             / max(self.exchange_seconds + self.step_seconds, 1e-30),
             "received_per_step": self.exchanged_particles / steps,
+            "migrated": self.migrated,
             "capacity": self.capacity,
             "halo_width_m": self.slabs.halo,
             "axis": self.slabs.axis,
@@ -755,6 +759,3 @@ def _op(name: str):
     from mpi4py import MPI
 
     return getattr(MPI, name)
-
-
-_ = (CLOCK_SLOTS, STAT_WORST_INDEX, STEP)  # (the clock's layout: kernels.types)

@@ -51,16 +51,16 @@ class Simulation:
         announce_phases: bool = False,
         comm=None,
     ):
-        """``comm``: the MPI ranks to spread the scene over (``warpsph.distributed``); by
-        default MPI.COMM_WORLD when ``mpiexec`` started this process with several ranks, else
-        one process without MPI."""
+        """``comm``: the MPI ranks to spread the scene over (``warpsph.distributed``): None
+        (default) MPI.COMM_WORLD when ``mpiexec`` started this process with several ranks,
+        else one process; False one process always; or an mpi4py communicator."""
         from . import distributed
 
         self.scene = scene
         self.model = build_model(scene) if model is None else model
         quiet = not announce_phases
         count = f"{self.model.particle_count:,}".replace(",", " ")
-        comm = distributed.world() if comm is None else comm
+        comm = distributed.resolve(comm)
         if comm is not None:
             device = distributed.local_device(device, comm)
             ranks = comm.Get_size()
@@ -262,6 +262,7 @@ def run(
     stop=None,
     force: bool = False,
     log=None,
+    comm=None,
 ) -> RunResult:
     """Run ``scene`` to its end time; with ``out``, write what ``warpsph run`` writes: the run
     file ``out`` (.h5), CSV copies of its force and probe series (``RUN_force.csv``,
@@ -282,14 +283,16 @@ def run(
     the summary, CSVs and XDMF, and raises ``RunStopped``. ``force``: run even where the
     estimated output exceeds the free disk space. ``log``: True writes everything the run
     prints to ``RUN.log`` beside ``out`` too (appended; ``warpsph run`` does, and adds the
-    report); a ``runlog.RunLog`` already installed is opened there instead.
+    report); a ``runlog.RunLog`` already installed is opened there instead. ``comm``: the MPI
+    ranks (``Simulation``; under ``mpiexec`` every rank calls ``run`` alike, rank 0 writes
+    ``out`` and prints, the others write nothing).
     Raises ``SimulationError`` (after keeping every frame already written) if the run goes
     non-finite or the health monitor stops it, ``OutputError`` if the disk fills (every
     committed frame stays readable).
     """
-    from .distributed import world
+    from .distributed import resolve
 
-    comm = world()
+    comm = resolve(comm)
     if comm is not None and comm.Get_rank() != 0:  # an MPI run: rank 0 writes and reports
         out, quiet, log = None, True, None
     appending = restart and source is None
@@ -323,7 +326,14 @@ def run(
         if out is not None:
             check_space(out, scene, frame is not None, force)
         simulation = Simulation(
-            scene, device, threads, use_graph, frame, model=model, announce_phases=not quiet
+            scene,
+            device,
+            threads,
+            use_graph,
+            frame,
+            model=model,
+            announce_phases=not quiet,
+            comm=False if comm is None else comm,
         )
         model = simulation.model
         recorder = None

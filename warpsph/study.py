@@ -132,47 +132,61 @@ def run_study(
                 f"--overwrite, or choose another --out)",
             )
     out.mkdir(parents=True, exist_ok=True)
+    from .distributed import world
+
+    comm = world()  # under mpiexec: the runs dealt out over the ranks, one at a time each
+    rank, size = (0, 1) if comm is None else (comm.Get_rank(), comm.Get_size())
+    cases = [(label, settings, dx) for label, settings in variants for dx in values]
     rows = []
-    for label, settings in variants:
+    for number, (label, settings, dx) in enumerate(cases):
+        if number % size != rank:
+            continue
         run_device = dict(settings).get("device", device)
-        for dx in values:
-            scene = _scene_for(name, sets, settings, dx, t_end)
-            path = out / f"{stem}_{_slug(label)}_dx{dx:.6g}.h5"
-            row = {"variant": label, "dx": dx, "precision": scene.precision}
-            try:
-                result = run(
-                    scene,
-                    out=path,
-                    overwrite=overwrite,
-                    device=run_device,
-                    threads=threads,
-                    quiet=True,
-                    metadata={"scenario": stem},
-                )
-                row["status"] = "ok"
-            except SimulationError as error:
-                result = None
-                row["status"] = "unstable"
-                echo(f"  {label} dx={dx:.6g}: unstable: {error}")
-            summary = RunFile(path).summary if path.is_file() else None
-            if summary is not None:  # run() writes it after a failure too
-                row.update(
-                    device=summary["device"],
-                    particles=summary["particles"],
-                    fluid_particles=summary["fluid_particles"],
-                    steps=summary["steps"],
-                    wall_s=summary["wall_seconds"],
-                    compile_s=summary["compile_seconds"],
-                    particle_steps_per_s=summary["particle_steps_per_second"],
-                    t_reached=summary["final_time"],
-                )
-            if result is not None or getattr(module, "REPORTS_STOPPED_RUNS", False):
-                # a stopped run is measured where the scenario's report can (up to the failure)
-                metrics = module.report(path, figures=False)
-                for key in errors:
-                    row[key] = metrics.get(key)
-            rows.append(row)
-            echo(_row_text(row, errors))
+        scene = _scene_for(name, sets, settings, dx, t_end)
+        path = out / f"{stem}_{_slug(label)}_dx{dx:.6g}.h5"
+        row = {"variant": label, "dx": dx, "precision": scene.precision}
+        try:
+            result = run(
+                scene,
+                out=path,
+                overwrite=overwrite,
+                device=_rank_device(run_device, comm),
+                threads=threads if comm is None else _rank_threads(threads, comm),
+                quiet=True,
+                metadata={"scenario": stem},
+                comm=False,  # (each run whole on its rank)
+            )
+            row["status"] = "ok"
+        except SimulationError as error:
+            result = None
+            row["status"] = "unstable"
+            echo(f"  {label} dx={dx:.6g}: unstable: {error}")
+        summary = RunFile(path).summary if path.is_file() else None
+        if summary is not None:  # run() writes it after a failure too
+            row.update(
+                device=summary["device"],
+                particles=summary["particles"],
+                fluid_particles=summary["fluid_particles"],
+                steps=summary["steps"],
+                wall_s=summary["wall_seconds"],
+                compile_s=summary["compile_seconds"],
+                particle_steps_per_s=summary["particle_steps_per_second"],
+                t_reached=summary["final_time"],
+            )
+        if result is not None or getattr(module, "REPORTS_STOPPED_RUNS", False):
+            # a stopped run is measured where the scenario's report can (up to the failure)
+            metrics = module.report(path, figures=False)
+            for key in errors:
+                row[key] = metrics.get(key)
+        row["rank"] = rank
+        rows.append((number, row))
+        echo(_row_text(row, errors))
+    if comm is not None:  # every rank's rows to rank 0, which writes the files
+        gathered = comm.gather(rows, root=0)
+        if rank != 0:
+            return {"rows": [], "orders": {}, "files": {}}
+        rows = [row for part in gathered for row in part]
+    rows = [row for _, row in sorted(rows, key=lambda item: item[0])]
     finished = [r for r in rows if r["status"] == "ok"]  # orders from whole runs only
     orders = {
         label: {
@@ -193,6 +207,25 @@ def run_study(
     write_text_atomic(files["json"], dumps(document, indent=2) + "\n")
     echo(table(rows, errors, orders))
     return {"rows": rows, "orders": orders, "files": files}
+
+
+def _rank_device(device: str, comm) -> str:
+    """A study rank's device: ``cuda`` spread over the node's GPUs by local rank."""
+    if comm is None:
+        return device
+    from .distributed import local_device
+
+    return local_device(device, comm)
+
+
+def _rank_threads(threads, comm):
+    """A study rank's CPU threads: the node's cores shared by its ranks (unless given)."""
+    if threads is not None:
+        return threads
+    from .distributed import _shared_type
+    from .solver import available_cores
+
+    return max(1, available_cores() // comm.Split_type(_shared_type()).Get_size())
 
 
 def _scene_for(name, sets, settings, dx, t_end):
