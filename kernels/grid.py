@@ -41,6 +41,7 @@ def make_grid_kernels(features):
     State, Scratch, Params = tk.State, tk.Scratch, tk.Params
     dim = tk.dim
     walls = features.walls
+    distributed = features.distributed  # an MPI rank: (cell, id) keys (warpsph.distributed)
 
     @wp.func
     def inside(x: tk.vec, p: Params) -> bool:
@@ -60,14 +61,22 @@ def make_grid_kernels(features):
         if b != LOST and not inside(s.x[i], p):
             s.body[i] = LOST
             b = LOST
-        if b == LOST:
-            w.sort_keys[i] = p.key_count
-        else:
+        key = p.key_count
+        if b != LOST:
             key = tk.cell_index(tk.cell_coords(s.x[i], p), p)
             if wp.static(walls):
                 if b != FLUID:
                     key += p.cell_count
-            w.sort_keys[i] = key
+        w.sort_keys[i] = key
+        if wp.static(distributed):  # (cell, id) order whatever the input order
+            w.sort_keys_wide[i] = (wp.int64(key) << wp.int64(p.id_bits)) | wp.int64(s.id[i])
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def narrow_keys(w: Scratch, p: Params):
+        """The sorted grid keys from the wide ones (an MPI rank: the cell table reads them)."""
+        i = wp.tid()
+        if wp.static(distributed):
+            w.sort_keys[i] = wp.int32(w.sort_keys_wide[i] >> wp.int64(p.id_bits))
 
     reorder = gather_kernel(features, State, Scratch)
 
@@ -93,4 +102,6 @@ def make_grid_kernels(features):
         atomics, so the counts, and the table, are exact and the same every run)."""
         wp.atomic_add(w.cell_start, w.sort_keys[wp.tid()], 1)
 
+    if distributed:
+        return cell_keys, reorder, cell_ranges, count_keys, narrow_keys
     return cell_keys, reorder, cell_ranges, count_keys

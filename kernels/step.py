@@ -50,6 +50,8 @@ class StepKernels:
     open_free_slots: object | None = None
     open_spawn: object | None = None
     open_state: object | None = None
+    # one rank of an MPI run (warpsph.distributed): the cell keys from the (cell, id) sort
+    narrow_keys: object | None = None
 
     def modules(self):
         """The Warp modules these kernels compile into (one per kernel)."""
@@ -105,6 +107,7 @@ def step_kernels(features) -> StepKernels:
         "sample_probes": None,
         "sample_clock": None,
         "density_gradient": None,
+        "narrow_keys": None,
     }
     named.update({kernel.func.__name__: kernel for kernel in kernels})
     return StepKernels(**{name: getattr(tk, name) for name in TYPES}, **named, **opened)

@@ -180,6 +180,7 @@ def _type(kind: str, dim: int, precision: str):
         "moment": wp.types.vector(length=3, dtype=real),
         "int": int,
         "int32": wp.int32,
+        "int64": wp.int64,
         "uint8": wp.uint8,
         "float64": wp.float64,
         "vec2d": wp.vec2d,
@@ -229,6 +230,7 @@ PARAMS = (
     Field("verlet_correction_interval", "int", "-", "Verlet scheme: an Euler step every N steps"),
     Field("block_count", "int", "-", "reduction slots of finish", "solver"),
     Field("fold_count", "int", "-", "slots left after the GPU's fold (reduce.py)", "solver"),
+    Field("id_bits", "int", "-", "bits of the largest id (an MPI rank's sort key)", "solver"),
     Field("force_body_count", "int", "-", "bodies whose force is recorded"),
     Field("series_capacity", "int", "-", "rows of the on-device series buffers", "solver"),
     Field("probe_count", "int", "-", "probe threads (points and gauges)"),
@@ -594,6 +596,15 @@ TABLES = (
 
 SCRATCH = (
     Field("sort_keys", "int32", "-", "grid keys (radix sort storage)", size="2 particles"),
+    Field(
+        "sort_keys_wide",
+        "int64",
+        "-",
+        "(grid key << id_bits) | id: an MPI rank's sort key, every cell's particles in id order "
+        "on any rank count (warpsph.distributed)",
+        size="2 particles",
+        when="distributed",
+    ),
     Field("sort_index", "int32", "-", "sorted order (radix sort storage)", size="2 particles"),
     Field("cell_start", "int32", "-", "first sorted index of every key", size="keys + 1"),
     Field("dt_local", "real", "s", "per-particle stable step without C"),

@@ -8,7 +8,7 @@ CASE: ``wet_bed`` (the wet-bed dam break at dx = 9 mm, default preset) or ``movi
 0.25 s every particle travels 0.75-1.25 m, more than a 2-rank slab is wide, so each crosses a
 cut and comes back as a halo copy). MODE: ``plain`` (the one-process solver), ``self`` (the
 distributed path on one rank, MPI.COMM_SELF), ``world`` (MPI.COMM_WORLD, under mpiexec), and
-``world-rebalance`` (the same, checking the balance every 10 steps with a 2 % tolerance).
+``world-rebalance`` (the same, checking the balance every 10 steps with a 0.2 % tolerance).
 Writes the final state (sorted by id), the steps and, for the distributed modes, every rank's
 ``communication()`` summed (migrants, re-balances, re-allocations) to OUT.npz (rank 0).
 """
@@ -54,7 +54,7 @@ def main() -> None:
         simulation = Simulation(scene, "cpu", threads=1, model=model, comm=comm)
         if mode == "world-rebalance":
             simulation.solver = DistributedSolver(
-                model, comm, "cpu", threads=1, rebalance_tolerance=0.02, rebalance_interval=10
+                model, comm, "cpu", threads=1, rebalance_tolerance=0.002, rebalance_interval=10
             )
     simulation.solver.advance_to(t_end)
     fields = simulation.fields()

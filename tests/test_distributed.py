@@ -74,7 +74,7 @@ def test_every_particle_crosses_a_cut_on_a_periodic_case(tmp_path):
 
 
 def test_rebalancing_moves_the_cuts_and_keeps_the_bits(tmp_path):
-    """Wet bed with the balance checked every 10 steps at a 2 % tolerance: the cut moves as the
+    """Wet bed with the balance checked every 10 steps at a 0.2 % tolerance: the cut moves as the
     water runs out of the reservoir, and the run stays bit-identical to one rank."""
     one = _case(tmp_path, "wet_bed", "self", 0.1)
     two = _case(tmp_path, "wet_bed", "world-rebalance", 0.1, ranks=2)

@@ -2,17 +2,19 @@
 
 ``mpiexec -n N warpsph run SCENARIO ...`` (or ``warpsph run SCENARIO --ranks N``, which starts
 that) cuts the domain into N slabs along the longest axis of the particles' box, balanced by
-fluid-particle count, each rank stepping its slab on its own device (``cpu``, or
-``cuda:<local rank>`` for ``--device cuda``).
+fluid-particle count at the start and then by measured cost (below), each rank stepping its
+slab on its own device (``cpu``, or ``cuda:<local rank>`` for ``--device cuda``).
 
 **Deep halo, one exchange per step.** Each rank holds the particles it owns (those in its slab)
 and copies of every other rank's particles within H of its slab,
 
-  H = (P + 1.25) 2h,   P = the pair passes of a step (density, wall state, interaction, ...),
+  H = (P + 0.25) 2h,   P = the pair passes of a step (density, wall state, interaction, ...;
+                       one more with probes, which read the state within 2h of their point),
 
 so that the chain of pair passes of one step (a wall state reads the fluid within 2h, the
-interaction reads the wall states within 2h, ...) never reaches past the copies, and the probes
-(2h) too: every owned particle's step is the step it would take with all particles present. The
+interaction reads the wall states within 2h, ...) never reaches past the copies (0.25 x 2h: the
+drift of a step, at most C h |v| / c0, far less): every owned particle's step is the step it
+would take with all particles present. The
 copies are integrated with the rest (the kernels are unchanged) and left out of the statistics,
 lost counts and structure forces (``kernels.types`` State field ``halo``, feature
 ``distributed``). Per step, on every rank:
@@ -24,16 +26,20 @@ lost counts and structure forces (``kernels.types`` State field ``halo``, featur
    bodies' motion are the same on every rank;
 3. the clock and the probes (``Solver._launch_clock``: a second graph);
 4. the exchange: owned particles that left the slab go to their new owner, every rank receives
-   fresh copies of its halo (MPI ``alltoall``), and the local arrays are put in particle-id
-   order, so that the next step's stable sort orders every cell's particles by id on any rank
-   count: the pair sums run in the same order, and an owned particle's state is bit-identical
-   to the one-rank run of the same path (the force sums differ in rounding: partial sums per
-   rank).
+   fresh copies of its halo (MPI ``alltoall``) into the slots of the old copies (in place: only
+   the halo's bytes move).
 
-The slabs are re-balanced (new cuts at the fluid count's quantiles, from a histogram reduced over
-ranks) when the most loaded rank holds more than ``1 + rebalance_tolerance`` times the mean,
-checked every ``rebalance_interval`` steps; a rank whose particles outgrow its arrays
-re-allocates them (capacity 1.25 x what it holds). Output: at each frame time the ranks gather
+The grid sort of a rank keys each particle by (cell, id) (``Scratch.sort_keys_wide``), so
+every cell's particles are in id order whatever the slots: the pair sums run in the same order
+on any rank count, and an owned particle's state is bit-identical to the one-rank run of the
+same path (the force sums differ in rounding: partial sums per rank). The plain solver's
+stable sort keeps the previous step's order instead: it agrees with this path to round-off.
+
+The slabs are re-balanced by measured cost (``_maybe_rebalance``: each rank's compute time
+spread over its particles) when the slowest rank's time exceeds the mean by more than
+``rebalance_tolerance`` (10 %), checked after the first 20 steps and then every
+``rebalance_interval`` (200); a rank whose particles outgrow its arrays re-allocates them
+(capacity 1.1 x what it holds). Output: at each frame time the ranks gather
 their owned particles to rank 0 (ordered by id), which writes the one run file with the serial
 recorder (h5py's MPI driver needs a parallel HDF5 build, which no PyPI wheel of h5py has: a
 frame is 44-56 bytes a particle, and gathering it costs one message per rank per frame, measured
@@ -61,6 +67,8 @@ means the process was started by ``mpiexec``."""
 DEFAULT_REBALANCE_TOLERANCE = 0.1
 DEFAULT_REBALANCE_INTERVAL = 200
 HISTOGRAM_BINS = 4096
+FIRST_REBALANCE = 20  # steps before the first check (then every rebalance_interval)
+CAPACITY_MARGIN = 1.1
 PROGRESS_SECONDS = 0.5
 
 
@@ -173,6 +181,7 @@ class _LocalModel:
     def __init__(self, model, capacity: int, features):
         self._model = model
         self.particle_count = capacity
+        self.id_count = model.particle_count  # (the sort key's id bits)
         self.features = features
 
     def __getattr__(self, name):
@@ -227,6 +236,7 @@ class DistributedSolver:
         self.local_steps = 0
         self.migrated = 0  # particles received to own (they crossed a cut)
         self.rebalances = 0
+        self._balanced_at = 0.0  # step_seconds at the last balance check
         self.reallocations = 0
         frame = restart if restart is not None else self._initial_frame()
         x = np.asarray(frame["x"], dtype=np.float64)
@@ -236,16 +246,17 @@ class DistributedSolver:
         extent = x[alive].max(axis=0) - x[alive].min(axis=0)
         axis = int(np.argmax(extent))
         periodic = bool(model.features.periodic[axis]) if model.features.periodic else False
-        fluid = body == -1  # FLUID
+        fluid = body == -1  # FLUID: the first guess of the cost (then measured, rebalancing)
         cuts = balanced_cuts(x[fluid, axis], self.size, float(lo[axis]), float(hi[axis]), periodic)
         from .kernels import step_kernels
 
-        passes = pair_passes(step_kernels(self.features))
+        kernels = step_kernels(self.features)
+        passes = pair_passes(kernels) + (kernels.sample_probes is not None)
         support = model.constants["support_radius"]
         self.slabs = Slabs(
             axis,
             cuts,
-            (passes + 1.25) * support,
+            (passes + 0.25) * support,
             float(hi[axis] - lo[axis]) if periodic else 0.0,
         )
         self.frame_attributes = {
@@ -311,11 +322,12 @@ class DistributedSolver:
         return {name: values[order] for name, values in out.items()}
 
     def _allocate(self, local: dict, attributes: dict) -> None:
-        """A solver whose arrays hold ``local`` (1.25 x its count, at least 64 free slots)."""
+        """A solver whose arrays hold ``local`` (1.1 x its count, at least 64 free slots: a
+        free slot costs every kernel a skipped thread; outgrowing it re-allocates)."""
         from .solver import Solver
 
         count = len(local["id"])
-        capacity = max(int(math.ceil(1.25 * count)), count + 64)
+        capacity = max(int(math.ceil(CAPACITY_MARGIN * count)), count + 64)
         if self.size == 1:
             capacity = count  # (one rank holds everything, always)
         old = self.solver
@@ -333,6 +345,11 @@ class DistributedSolver:
         )
         self.capacity = capacity
         self.compile_seconds = self.solver.prepare_distributed()
+        if old is not None:  # (the clock's target goes on: advance_to set it on the old arrays)
+            target = float(old.clock.numpy()[TARGET])
+            with wp.ScopedDevice(self.solver.device):
+                s = self.solver
+                wp.launch(s.kernels.set_target, 1, inputs=[s.clock, s.counters, target])
 
     def _padded(self, local: dict, capacity: int) -> dict:
         """``local`` followed by free slots up to ``capacity`` (body LOST, halo 1: never a
@@ -373,8 +390,6 @@ class DistributedSolver:
                     on_batch(float(clock[TIME]), float(clock[DT_STABLE]))
             asked = bool(poll and should_stop is not None and should_stop())
             stop = self._one_step(asked)
-            if self.local_steps % self.rebalance_interval == 0:
-                self._maybe_rebalance()
         clock = self.solver.clock.numpy()
         self._gather()
         return bool(clock[TIME] >= clock[TARGET]) and not stop
@@ -399,6 +414,9 @@ class DistributedSolver:
         self.step_seconds += (middle - started) + (done - reduced)
         self.exchange_seconds += (reduced - middle) + (ended - done)
         self.local_steps += 1
+        steps = self.local_steps
+        if steps == FIRST_REBALANCE or steps % self.rebalance_interval == 0:
+            self._maybe_rebalance()
         return stop
 
     def _slot_arrays(self):
@@ -499,53 +517,51 @@ class DistributedSolver:
         return {name: getattr(s, name) for name in self.solver.kernels.State.vars}
 
     def _exchange(self) -> None:
-        """Migrants to their owners, fresh halo copies from every rank, id order (module doc)."""
+        """Migrants to their owners, fresh halo copies from every rank (module doc), in place:
+        the received particles fill the slots of the old copies and of the particles that left
+        (the next sort orders every cell by id whatever the slots), the rest become free."""
         arrays = self._state_arrays()
         host = {name: array.numpy() for name, array in arrays.items()}
         halo = host["halo"]
-        body = host["body"]
         owned = halo == 0
-        alive = body != LOST
         c = host["x"][:, self.slabs.axis].astype(np.float64)
-        movers = owned & alive
-        mover_index = np.flatnonzero(movers)
-        mc = c[mover_index]
+        movers = np.flatnonzero(owned & (host["body"] != LOST))
+        mc = c[movers]
         packs = []
         for q in range(self.size):
-            if q == self.rank:
-                packs.append(None)
-                continue
-            pick = mover_index[self.slabs.near(mc, q)]
-            packs.append({name: values[pick] for name, values in host.items()})
-        received = self.comm.alltoall(packs)
-        mine = self.slabs.owner(c) == self.rank
-        stay = owned & (~alive | mine)
-        # a particle that left for another rank stays here as a copy where it is still near
-        # (its new owner sends it from the next exchange on)
-        left = movers & ~mine
-        left[left] = self.slabs.near(c[left], self.rank)
-        parts = [{name: values[stay | left] for name, values in host.items()}]
-        parts[0]["halo"] = left[stay | left].astype(np.uint8)
-        for q, pack in enumerate(received):
-            if q == self.rank or pack is None or len(pack["id"]) == 0:
-                continue
-            rc = pack["x"][:, self.slabs.axis].astype(np.float64)
-            pack = dict(pack)
-            pack["halo"] = (self.slabs.owner(rc) != self.rank).astype(np.uint8)
-            self.exchanged_particles += len(pack["id"])
-            self.migrated += int(np.count_nonzero(pack["halo"] == 0))
-            parts.append(pack)
-        local = {name: np.concatenate([p[name] for p in parts]) for name in host}
-        order = np.argsort(local["id"], kind="stable")
-        local = {name: values[order] for name, values in local.items()}
-        count = len(local["id"])
-        if count > self.capacity:
+            pick = None if q == self.rank else movers[self.slabs.near(mc, q)]
+            packs.append(None if pick is None else {n: v[pick] for n, v in host.items()})
+        received = [p for q, p in enumerate(self.comm.alltoall(packs)) if q != self.rank]
+        leaving = movers[self.slabs.owner(mc) != self.rank]
+        near = self.slabs.near(c[leaving], self.rank)
+        # free: the old copies (and free slots), and what left and is no longer near; what
+        # left but is still near stays as a copy (its new owner sends it from now on)
+        free = np.concatenate([np.flatnonzero(~owned), leaving[~near]])
+        halo[leaving[near]] = 1
+        incoming = {
+            name: np.concatenate([p[name] for p in received]) if received else host[name][:0]
+            for name in host
+        }
+        rc = incoming["x"][:, self.slabs.axis].astype(np.float64)
+        incoming["halo"] = (self.slabs.owner(rc) != self.rank).astype(np.uint8)
+        count = len(incoming["id"])
+        self.exchanged_particles += count
+        self.migrated += int(np.count_nonzero(incoming["halo"] == 0))
+        if count > len(free):  # outgrown: new arrays, 1.1 x what is held
             self.reallocations += 1
+            kept = np.ones(len(halo), dtype=bool)
+            kept[free] = False
+            local = {n: np.concatenate([v[kept], incoming[n]]) for n, v in host.items()}
             self._allocate(local, self._clock_attributes())
             return
-        padded = self._padded(local, self.capacity)
-        for name, array in arrays.items():
-            _write(array, padded[name], 0)
+        slots, rest = free[:count], free[count:]
+        for name, values in host.items():
+            values[slots] = incoming[name]
+        host["body"][rest] = LOST
+        halo[rest] = 1
+        if not self.solver.device.startswith("cpu"):  # (a GPU: the host copies go back)
+            for name, array in arrays.items():
+                array.assign(host[name])
 
     def _clock_attributes(self) -> dict:
         s = self.solver
@@ -562,23 +578,33 @@ class DistributedSolver:
         return attributes
 
     def _maybe_rebalance(self) -> None:
-        """New cuts at the owned fluid's quantiles when the load is off by more than the
-        tolerance (the next exchange moves the particles to their new owners)."""
+        """New cuts where the measured load is off: each rank's compute time since the last
+        check (its step graphs, waits left out) spread over the particles it owns gives their
+        cost; when the slowest rank's time exceeds the mean by more than the tolerance, the
+        cuts move to the quantiles of that cost (a histogram along the axis, reduced over
+        ranks), and an exchange hands the particles to their new owners. Where every particle
+        costs the same this is the particle count's balance; walls with no fluid near (cheap)
+        and crowded fluid (dear) weigh what they cost. The run's result does not depend on
+        where the cuts are (exact halo, (cell, id) order), only its speed does."""
+        elapsed = self.step_seconds - self._balanced_at
+        self._balanced_at = self.step_seconds
         host = {name: array.numpy() for name, array in self._state_arrays().items()}
-        fluid = (host["halo"] == 0) & (host["body"] == -1)
-        c = host["x"][fluid, self.slabs.axis].astype(np.float64)
-        counts = np.array(self.comm.allgather(len(c)), dtype=np.float64)
-        if counts.mean() <= 0.0 or counts.max() <= (1.0 + self.rebalance_tolerance) * counts.mean():
+        held = (host["halo"] == 0) & (host["body"] != LOST)
+        c = host["x"][held, self.slabs.axis].astype(np.float64)
+        times = np.array(self.comm.allgather(elapsed), dtype=np.float64)
+        if times.mean() <= 0.0 or times.max() <= (1.0 + self.rebalance_tolerance) * times.mean():
             return
+        cost = elapsed / max(len(c), 1)  # [s] per particle of this rank
         lo = self.comm.allreduce(float(c.min()) if len(c) else np.inf, op=_op("MIN"))
         hi = self.comm.allreduce(float(c.max()) if len(c) else -np.inf, op=_op("MAX"))
         edges = np.linspace(lo, hi, HISTOGRAM_BINS + 1)
-        histogram = np.histogram(c, bins=edges)[0].astype(np.float64)
+        histogram = np.histogram(c, bins=edges)[0].astype(np.float64) * cost
         total = np.empty_like(histogram)
         self.comm.Allreduce(histogram, total, op=_op("SUM"))
         cumulative = np.cumsum(total) / total.sum()
         inner = [
-            edges[1 + int(np.searchsorted(cumulative, k / self.size))] for k in range(1, self.size)
+            edges[1 + min(int(np.searchsorted(cumulative, k / self.size)), HISTOGRAM_BINS - 1)]
+            for k in range(1, self.size)
         ]
         cuts = self.slabs.cuts.copy()
         cuts[1:-1] = np.maximum.accumulate(np.asarray(inner))
@@ -717,7 +743,12 @@ class DistributedSolver:
         return self.solver.halted
 
     def step(self, count: int, mark=None) -> None:
-        """``count`` steps (the benchmark's entry; ``mark`` is not timed per phase here)."""
+        """``count`` steps towards the scene's end time (the benchmark's entry; ``mark`` is not
+        timed per phase here)."""
+        s = self.solver
+        with wp.ScopedDevice(s.device):
+            end = float(self.model.end_time)
+            wp.launch(s.kernels.set_target, 1, inputs=[s.clock, s.counters, end])
         for _ in range(count):
             self._one_step(False)
 
@@ -734,6 +765,9 @@ class DistributedSolver:
             "exchange_share": self.exchange_seconds
             / max(self.exchange_seconds + self.step_seconds, 1e-30),
             "received_per_step": self.exchanged_particles / steps,
+            "state_bytes_per_particle": sum(
+                wp.types.type_size_in_bytes(a.dtype) for a in self._state_arrays().values()
+            ),
             "migrated": self.migrated,
             "capacity": self.capacity,
             "halo_width_m": self.slabs.halo,

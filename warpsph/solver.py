@@ -196,10 +196,12 @@ class Solver:
         fold_count = FOLD_SLOTS
         if self.reduction_slots is not None:
             block_count, fold_count = self.reduction_slots
+        ids = getattr(self.model, "id_count", n)  # (an MPI rank: the whole run's particles)
         layout = {
             "block_count": block_count,
             "fold_count": fold_count,
             "series_capacity": SERIES_CAPACITY,
+            "id_bits": max(int(ids).bit_length(), 1),
         }
         c = self.model.constants
         dim = self.model.features.dim
@@ -356,7 +358,12 @@ class Solver:
             self._launch_open_transfers(src)
             mark("open boundaries")
         wp.launch(k.cell_keys, n, inputs=[src, w, p])
-        wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n, end_bit=self.key_bits)
+        if k.narrow_keys is None:
+            wp.utils.radix_sort_pairs(w.sort_keys, w.sort_index, n, end_bit=self.key_bits)
+        else:  # an MPI rank: (cell, id) order, whatever order the exchange left
+            bits = self.key_bits + int(p.id_bits)
+            wp.utils.radix_sort_pairs(w.sort_keys_wide, w.sort_index, n, end_bit=bits)
+            wp.launch(k.narrow_keys, n, inputs=[w, p])
         mark("grid: keys and sort")
         wp.launch(k.reorder, n, inputs=[src, dst, w])
         mark("grid: reorder")
@@ -492,7 +499,7 @@ class Solver:
                 module.load(self.device)
             w = self.scratch
             wp.utils.radix_sort_pairs(
-                w.sort_keys, w.sort_index, self.particle_count, end_bit=self.key_bits
+                w.sort_keys_wide, w.sort_index, self.particle_count, end_bit=self.key_bits
             )
             self.part_graphs = {}
             if self.use_graph and self.threads == 1:
