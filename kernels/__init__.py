@@ -10,7 +10,8 @@ tables), ``smoothing`` (W and its gradient), ``eos`` (device and host EOS), ``co
 cells, pair vectors and ``neighbour_sum``, the one walk over neighbours every pair pass uses),
 ``grid`` (keys, reorder, cell table), ``density``, ``walls``, ``momentum``, ``probes`` (the pair
 passes: each states its pair term), ``integrate`` (kick-drift-kick), ``reduce`` (reduction
-slots), ``clock`` (clock, health monitor, force series), ``step`` (all kernels of a step).
+slots), ``clock`` (clock, health monitor, force series), ``step`` (all kernels of a step),
+``exchange`` (the MPI exchange's row moves on the device).
 """
 
 from .step import StepKernels, step_kernels

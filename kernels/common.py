@@ -9,6 +9,7 @@ import warp as wp
 from .eos import make_eos
 from .smoothing import make_smoothing
 from .types import (
+    HALO_PASSES,
     TARGET,
     TIME,
     WALL_GROUP,
@@ -241,6 +242,8 @@ def pair_pass(features, name: str, particle):
     signature, so the solver launches them alike."""
     tk = toolkit(features)
     State, Tables, Scratch, Params = tk.State, tk.Tables, tk.Scratch, tk.Params
+    distributed = features.distributed  # an MPI rank: deep halo copies skipped
+    slot = HALO_PASSES.index(name)
 
     def kernel(
         s: State,
@@ -255,6 +258,9 @@ def pair_pass(features, name: str, particle):
         i = tk.particle_index(wp.tid(), part, parts)
         if i >= s.x.shape[0] or clock[TIME] >= clock[TARGET]:
             return  # past the array, or an idle step (the clock has reached its target)
+        if wp.static(distributed):  # a copy deeper than any reader of this pass's result
+            if wp.int32(s.halo[i]) > p.halo_levels[wp.static(slot)]:
+                return
         particle(i, s, m, w, p, clock, counters)
 
     kernel.__name__ = kernel.__qualname__ = name

@@ -29,9 +29,9 @@ Floating bodies (``features.floating_bodies``, rigid.py): ``advance`` places the
 from the body state that ``advance_bodies`` has just moved to t + dt.
 
 One rank of an MPI run (``features.distributed``, ``warpsph.distributed``): ``finish`` integrates
-the halo copies of the neighbouring ranks' particles like its own (the probes read them) but
-leaves them out of the slots' statistics, lost counts and structure forces (their owners count
-them).
+the halo copies of the neighbouring ranks' particles that the probes read (``halo`` within
+``Params.halo_levels``; the deeper ones are replaced by the next exchange unread) and leaves all
+copies out of the slots' statistics, lost counts and structure forces (their owners count them).
 
 Prescribed wall motion: a ``Translate`` body drifts by its window's velocity, x += v(t) dt; an
 ``Oscillate``, ``Rotate`` or ``Tabulated`` body (``features.kinematic_walls``) is placed at
@@ -49,6 +49,7 @@ from .types import (
     DT_PREV,
     FLOATING,
     FLUID,
+    HALO_PASSES,
     LOST,
     STEP,
     TARGET,
@@ -58,6 +59,8 @@ from .types import (
     Clock,
     Counters,
 )
+
+FINISH_SLOT = HALO_PASSES.index("finish")
 
 
 def make_integration_kernels(features):
@@ -191,9 +194,11 @@ def make_integration_kernels(features):
                 w.block_torque[block * p.force_body_count + f] = r.moment()
         for i in range(block, s.x.shape[0], p.block_count):
             b = s.body[i]
-            counted = True  # (an MPI rank's halo copy: integrated, not counted, no force)
+            counted = True  # (an MPI rank's halo copy: not counted, no force)
             if wp.static(distributed):
                 counted = s.halo[i] == wp.uint8(0)
+                if wp.int32(s.halo[i]) > p.halo_levels[wp.static(FINISH_SLOT)]:
+                    continue  # (a copy whose end state no one reads: not integrated)
             if b == LOST:
                 if counted:
                     if s.id[i] < p.fluid_count and not free_slot(i, s):  # (a wall: not lost)

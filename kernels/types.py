@@ -185,9 +185,22 @@ def _type(kind: str, dim: int, precision: str):
         "float64": wp.float64,
         "vec2d": wp.vec2d,
         "vec3i": wp.vec3i,
+        "levels": wp.types.vector(length=len(HALO_PASSES), dtype=wp.int32),
         "mat": wp.types.matrix(shape=(dim, dim), dtype=real),
     }[kind]
 
+
+HALO_PASSES = (
+    "density_gradient",
+    "density_pass",
+    "wall_state",
+    "interaction",
+    "fused_pass",
+    "contact",
+    "open_state",
+    "finish",
+)
+"""The passes that skip an MPI rank's deeper halo copies (``Params.halo_levels``, one slot each)."""
 
 PARAMS = (
     Field("smoothing_length", "real", "m", "h"),
@@ -231,6 +244,14 @@ PARAMS = (
     Field("block_count", "int", "-", "reduction slots of finish", "solver"),
     Field("fold_count", "int", "-", "slots left after the GPU's fold (reduce.py)", "solver"),
     Field("id_bits", "int", "-", "bits of the largest id (an MPI rank's sort key)", "solver"),
+    Field(
+        "halo_levels",
+        "levels",
+        "-",
+        "an MPI rank: per pass of HALO_PASSES, the largest State.halo it runs on (the deeper "
+        "copies' results are never read; warpsph.distributed)",
+        "solver",
+    ),
     Field("force_body_count", "int", "-", "bodies whose force is recorded"),
     Field("series_capacity", "int", "-", "rows of the on-device series buffers", "solver"),
     Field("probe_count", "int", "-", "probe threads (points and gauges)"),
@@ -293,8 +314,10 @@ STATE = (
         "halo",
         "uint8",
         "-",
-        "1: a copy of another MPI rank's particle (integrated, read by the pair passes, left out "
-        "of the statistics and forces; replaced every step, warpsph.distributed); 0: owned",
+        "0: owned; L + 1: a copy of another MPI rank's particle L support radii beyond this "
+        "rank's slab (read by the pair passes, run by those whose results are read at that "
+        "depth, Params.halo_levels; left out of the statistics and forces; replaced every "
+        "step, warpsph.distributed); 255: a free slot",
         when="distributed",
     ),
     Field(

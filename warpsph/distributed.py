@@ -14,10 +14,13 @@ and copies of every other rank's particles within H of its slab,
 so that the chain of pair passes of one step (a wall state reads the fluid within 2h, the
 interaction reads the wall states within 2h, ...) never reaches past the copies (0.25 x 2h: the
 drift of a step, at most C h |v| / c0, far less): every owned particle's step is the step it
-would take with all particles present. The
-copies are integrated with the rest (the kernels are unchanged) and left out of the statistics,
-lost counts and structure forces (``kernels.types`` State field ``halo``, feature
-``distributed``). Per step, on every rank:
+would take with all particles present. A copy L support radii beyond the slab
+(``State.halo`` = L + 1) runs only the passes whose results are read that deep: a pass followed
+by r others (one more with probes) runs on L <= r (``halo_levels``, ``Params.halo_levels``), so
+the interaction runs on the owned particles and the copies within the drift margin, the
+density pass on the copies within (P - 1) 2h, and the deepest layer is only read. Copies are
+left out of the statistics, lost counts and structure forces (``kernels.types`` State field
+``halo``, feature ``distributed``). Per step, on every rank:
 
 1. the step up to its reduction slots (``Solver._launch_passes``: one captured graph);
 2. the slots reduced over ranks (min stable step, max |v|, max density deviation, the min wall
@@ -27,7 +30,10 @@ lost counts and structure forces (``kernels.types`` State field ``halo``, featur
 3. the clock and the probes (``Solver._launch_clock``: a second graph);
 4. the exchange: owned particles that left the slab go to their new owner, every rank receives
    fresh copies of its halo (MPI ``alltoall``) into the slots of the old copies (in place: only
-   the halo's bytes move).
+   the halo's bytes move). On the CPU the plan and the moves work on the arrays' own memory
+   (numpy views); on a GPU a kernel classifies every slot and a scan compacts the ones that
+   take part, so only their flags and the rows sent and received cross the host link
+   (``kernels.exchange``; ``device_exchange``).
 
 The grid sort of a rank keys each particle by (cell, id) (``Scratch.sort_keys_wide``), so
 every cell's particles are in id order whatever the slots: the pair sums run in the same order
@@ -37,15 +43,16 @@ stable sort keeps the previous step's order instead: it agrees with this path to
 
 The slabs are re-balanced by measured cost (``_maybe_rebalance``: each rank's compute time
 spread over its particles) when the slowest rank's time exceeds the mean by more than
-``rebalance_tolerance`` (10 %), checked after the first 20 steps and then every
-``rebalance_interval`` (200); a rank whose particles outgrow its arrays re-allocates them
-(capacity 1.1 x what it holds). Output: at each frame time the ranks gather
-their owned particles to rank 0 (ordered by id), which writes the one run file with the serial
-recorder (h5py's MPI driver needs a parallel HDF5 build, which no PyPI wheel of h5py has: a
-frame is 44-56 bytes a particle, and gathering it costs one message per rank per frame, measured
-in docs/performance.md). Each probe is read from the rank whose slab holds its point.
-Not distributed (refused with one line): open boundaries (their free slots and new ids are one
-rank's).
+``rebalance_tolerance`` (10 %), checked after 20, 50 and 100 steps (the first five not
+timed) and then every ``rebalance_interval`` (200), each time moving the cuts half way to the
+balanced ones (timings are noisy: a damped move does not oscillate); a rank whose particles
+outgrow its arrays re-allocates them (capacity 1.1 x what it holds). Output: at each frame time
+the ranks gather their owned particles to rank 0 (ordered by id), which writes the one run file
+with the serial recorder (h5py's MPI driver needs a parallel HDF5 build, which no PyPI wheel
+of h5py has: a frame is 44-56 bytes a particle, and gathering it costs one message per rank per
+frame, measured in docs/performance.md). Each probe is read from the rank whose slab holds its
+point. Not distributed (refused with one line): open boundaries (their free slots and new ids
+are one rank's).
 """
 
 from __future__ import annotations
@@ -65,10 +72,14 @@ RANK_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRA
 means the process was started by ``mpiexec``."""
 
 DEFAULT_REBALANCE_TOLERANCE = 0.1
+REBALANCE_DAMPING = 0.5  # the fraction of the way to the balanced cuts a re-balance moves
 DEFAULT_REBALANCE_INTERVAL = 200
 HISTOGRAM_BINS = 4096
-FIRST_REBALANCE = 20  # steps before the first check (then every rebalance_interval)
+TIMING_START = 5  # the step from which the load is timed
+FIRST_REBALANCES = (20, 50, 100)  # the early checks (then every rebalance_interval)
 CAPACITY_MARGIN = 1.1
+DRIFT_MARGIN = 0.25  # the halo's allowance for a step's drift, in support radii (module doc)
+FREE_SLOT = 255  # State.halo of a free slot (body LOST: no pass runs on it)
 PROGRESS_SECONDS = 0.5
 
 
@@ -130,11 +141,27 @@ def _shared_type():
     return MPI.COMM_TYPE_SHARED
 
 
-def pair_passes(kernels) -> int:
-    """Pair passes of one step whose results a later pass reads (the halo depth's P)."""
-    names = ("density_gradient", "density_pass", "wall_state", "interaction", "fused_pass")
-    names += ("contact",)
-    return sum(getattr(kernels, name) is not None for name in names)
+def pass_sequence(kernels) -> list:
+    """The pair passes of one step in launch order (``Solver._launch_passes``): each may read
+    what the ones before it wrote at its neighbours, so their count P sets the halo's depth."""
+    fused = kernels.fused_pass is not None
+    names = ["density_gradient"] + ([] if fused else ["density_pass"]) + ["wall_state"]
+    names += ["fused_pass"] if fused else ["interaction", "contact"]
+    return [name for name in names if getattr(kernels, name) is not None]
+
+
+def halo_levels(kernels) -> tuple:
+    """``Params.halo_levels``: per pass of ``kernels.types.HALO_PASSES``, the largest
+    ``State.halo`` (copy level L + 1) it runs on. A pass followed by r others (one more for the
+    probes, which read the step's end state) is read, through that chain, up to r support
+    radii beyond the slab (+ the drift margin): it runs on levels L <= r."""
+    from .kernels.types import HALO_PASSES
+
+    sequence = pass_sequence(kernels)
+    probes = int(kernels.sample_probes is not None)
+    after = {name: len(sequence) - 1 - k + probes for k, name in enumerate(sequence)}
+    after["finish"] = probes
+    return tuple(after.get(name, -1) + 1 for name in HALO_PASSES)
 
 
 @dataclasses.dataclass
@@ -152,15 +179,29 @@ class Slabs:
         inner = self.cuts[1:-1]
         return np.searchsorted(inner, c, side="right").astype(np.int64)
 
-    def near(self, c: np.ndarray, q: int) -> np.ndarray:
-        """Whether each coordinate lies in rank q's slab or within ``halo`` of it."""
+    support: float = 0.0  # 2h [m] (the copies' levels)
+    margin: float = 0.0  # the drift allowance of a level [m]
+
+    def gap(self, c: np.ndarray, q: int) -> np.ndarray:
+        """Each coordinate's distance from rank q's slab (0 inside; periodic images too) [m]."""
         lo, hi = self.cuts[q], self.cuts[q + 1]
         gap = np.maximum(np.maximum(lo - c, c - hi), 0.0)
         if self.period > 0.0:
             for shift in (-self.period, self.period):
                 s = c + shift
                 gap = np.minimum(gap, np.maximum(np.maximum(lo - s, s - hi), 0.0))
-        return gap < self.halo
+        return gap
+
+    def near(self, c: np.ndarray, q: int) -> np.ndarray:
+        """Whether each coordinate lies in rank q's slab or within ``halo`` of it."""
+        return self.gap(c, q) < self.halo
+
+    def halo_flags(self, c: np.ndarray, q: int) -> np.ndarray:
+        """``State.halo`` of copies at ``c`` on rank q: L + 1, L = 0 within the margin of the
+        slab, else the support radii beyond it, ceil((gap - margin) / 2h)."""
+        beyond = np.maximum(self.gap(c, q) - self.margin, 0.0)
+        level = np.ceil(beyond / self.support) if self.support > 0.0 else 0.0 * beyond
+        return np.minimum(level + 1.0, 254.0).astype(np.uint8)
 
 
 def balanced_cuts(c: np.ndarray, ranks: int, lo: float, hi: float, periodic: bool) -> np.ndarray:
@@ -178,10 +219,11 @@ class _LocalModel:
     """The global model seen with another particle count (a rank's capacity) and the
     ``distributed`` feature: every table (by id) and constant is the global one."""
 
-    def __init__(self, model, capacity: int, features):
+    def __init__(self, model, capacity: int, features, halo_levels: tuple):
         self._model = model
         self.particle_count = capacity
         self.id_count = model.particle_count  # (the sort key's id bits)
+        self.halo_levels = halo_levels
         self.features = features
 
     def __getattr__(self, name):
@@ -207,6 +249,7 @@ class DistributedSolver:
         threads: int | None = None,
         rebalance_tolerance: float = DEFAULT_REBALANCE_TOLERANCE,
         rebalance_interval: int = DEFAULT_REBALANCE_INTERVAL,
+        device_exchange: bool | None = None,
     ):
         from .scene import SceneError
 
@@ -230,6 +273,12 @@ class DistributedSolver:
         self.threads_wanted = threads
         self.rebalance_tolerance = rebalance_tolerance
         self.rebalance_interval = rebalance_interval
+        # the exchange's row moves on the device (a GPU: only the axis coordinate, halo and body
+        # flags and the moved rows cross the host link) or in place on host views (the CPU)
+        self.device_exchange = (
+            not device.startswith("cpu") if device_exchange is None else device_exchange
+        )
+        self.link_bytes = 0  # bytes moved between the device and the host by exchanges
         self.exchange_seconds = 0.0  # host time in exchanges and reductions [s]
         self.step_seconds = 0.0  # time in the step's graphs [s]
         self.exchanged_particles = 0  # copies and migrants received, summed over steps
@@ -237,6 +286,9 @@ class DistributedSolver:
         self.migrated = 0  # particles received to own (they crossed a cut)
         self.rebalances = 0
         self._balanced_at = 0.0  # step_seconds at the last balance check
+        self._steps_at_reset = 0
+        self.gathers = 0  # frames gathered to rank 0
+        self.gather_seconds = 0.0  # their wall time on this rank [s]
         self.reallocations = 0
         frame = restart if restart is not None else self._initial_frame()
         x = np.asarray(frame["x"], dtype=np.float64)
@@ -251,13 +303,16 @@ class DistributedSolver:
         from .kernels import step_kernels
 
         kernels = step_kernels(self.features)
-        passes = pair_passes(kernels) + (kernels.sample_probes is not None)
-        support = model.constants["support_radius"]
+        passes = len(pass_sequence(kernels)) + (kernels.sample_probes is not None)
+        support = float(model.constants["support_radius"])
+        self.halo_levels = halo_levels(kernels)
         self.slabs = Slabs(
             axis,
             cuts,
-            (passes + 0.25) * support,
+            (passes + DRIFT_MARGIN) * support,
             float(hi[axis] - lo[axis]) if periodic else 0.0,
+            support,
+            DRIFT_MARGIN * support,
         )
         self.frame_attributes = {
             name: frame[name]
@@ -317,7 +372,7 @@ class DistributedSolver:
         near = alive & ~mine & self.slabs.near(c, self.rank)
         keep = mine | near
         out = {name: values[keep] for name, values in arrays.items()}
-        out["halo"] = near[keep].astype(np.uint8)
+        out["halo"] = np.where(near, self.slabs.halo_flags(c, self.rank), 0)[keep].astype(np.uint8)
         order = np.argsort(out["id"], kind="stable")
         return {name: values[order] for name, values in out.items()}
 
@@ -335,7 +390,7 @@ class DistributedSolver:
             self._drain(old)
         restart = dict(attributes)
         restart.update(self._padded(local, capacity))
-        model = _LocalModel(self.model, capacity, self.features)
+        model = _LocalModel(self.model, capacity, self.features, self.halo_levels)
         self.solver = Solver(
             model,
             device=self.device_name,
@@ -352,7 +407,7 @@ class DistributedSolver:
                 wp.launch(s.kernels.set_target, 1, inputs=[s.clock, s.counters, target])
 
     def _padded(self, local: dict, capacity: int) -> dict:
-        """``local`` followed by free slots up to ``capacity`` (body LOST, halo 1: never a
+        """``local`` followed by free slots up to ``capacity`` (body LOST, FREE_SLOT: never a
         neighbour, never counted, dropped at the next exchange)."""
         count = len(local["id"])
         out = {}
@@ -361,7 +416,7 @@ class DistributedSolver:
             if name == "body":
                 pad[:] = LOST
             elif name == "halo":
-                pad[:] = 1
+                pad[:] = FREE_SLOT
             elif name in ("rho", "rho_back", "rho_prev"):
                 pad[:] = self.model.constants["rest_density"]
             out[name] = np.concatenate([values, pad])
@@ -415,7 +470,9 @@ class DistributedSolver:
         self.exchange_seconds += (reduced - middle) + (ended - done)
         self.local_steps += 1
         steps = self.local_steps
-        if steps == FIRST_REBALANCE or steps % self.rebalance_interval == 0:
+        if steps == TIMING_START:  # (the first steps load modules and warm caches: not timed)
+            self._balanced_at = self.step_seconds
+        if steps in FIRST_REBALANCES or steps % self.rebalance_interval == 0:
             self._maybe_rebalance()
         return stop
 
@@ -441,12 +498,13 @@ class DistributedSolver:
         p = s.params
         w, names = self._slot_arrays()
         slots = min(p.block_count, p.fold_count)
-        host = {name: getattr(w, name).numpy()[:slots] for name in names}
+        host = {name: getattr(w, name)[:slots].numpy() for name in names}  # (the slots only)
         bodies = int(p.force_body_count) if self.model.features.force_bodies else 0
         forces = torques = None
         if bodies:
-            forces = w.block_force.numpy()[: slots * bodies].reshape(slots, bodies, -1)
-            torques = w.block_torque.numpy()[: slots * bodies].reshape(slots, bodies, -1)
+            forces = w.block_force[: slots * bodies].numpy().reshape(slots, bodies, -1)
+            torques = w.block_torque[: slots * bodies].numpy().reshape(slots, bodies, -1)
+            real = forces.dtype
             forces = forces.astype(np.float64).sum(axis=0)
             torques = torques.astype(np.float64).sum(axis=0)
         deviation = host["block_max_density_deviation"]
@@ -506,7 +564,6 @@ class DistributedSolver:
             t = np.zeros((slots, bodies, width_t))
             f[0] = total_f.reshape(bodies, width_f)
             t[0] = total_t.reshape(bodies, width_t)
-            real = w.block_force.numpy().dtype
             _write(w.block_force, f.reshape(slots * bodies, width_f).astype(real), 0)
             _write(w.block_torque, t.reshape(slots * bodies, width_t).astype(real), 0)
         return bool(table[:, 6].max() > 0.0)
@@ -517,51 +574,216 @@ class DistributedSolver:
         return {name: getattr(s, name) for name in self.solver.kernels.State.vars}
 
     def _exchange(self) -> None:
-        """Migrants to their owners, fresh halo copies from every rank (module doc), in place:
-        the received particles fill the slots of the old copies and of the particles that left
-        (the next sort orders every cell by id whatever the slots), the rest become free."""
-        arrays = self._state_arrays()
-        host = {name: array.numpy() for name, array in arrays.items()}
-        halo = host["halo"]
+        if self.device_exchange:
+            self._exchange_on_device()
+        else:
+            self._exchange_on_host()
+
+    def _plan(self, c: np.ndarray, halo: np.ndarray, body: np.ndarray) -> tuple:
+        """Who goes where: the rows for each rank, and (after the ``alltoall`` of the rows) the
+        slots that are free; ``c`` is the axis coordinate of every slot."""
         owned = halo == 0
-        c = host["x"][:, self.slabs.axis].astype(np.float64)
-        movers = np.flatnonzero(owned & (host["body"] != LOST))
+        movers = np.flatnonzero(owned & (body != LOST))
         mc = c[movers]
-        packs = []
-        for q in range(self.size):
-            pick = None if q == self.rank else movers[self.slabs.near(mc, q)]
-            packs.append(None if pick is None else {n: v[pick] for n, v in host.items()})
-        received = [p for q, p in enumerate(self.comm.alltoall(packs)) if q != self.rank]
+        picks = [
+            None if q == self.rank else movers[self.slabs.near(mc, q)] for q in range(self.size)
+        ]
         leaving = movers[self.slabs.owner(mc) != self.rank]
         near = self.slabs.near(c[leaving], self.rank)
         # free: the old copies (and free slots), and what left and is no longer near; what
         # left but is still near stays as a copy (its new owner sends it from now on)
         free = np.concatenate([np.flatnonzero(~owned), leaving[~near]])
-        halo[leaving[near]] = 1
+        kept = leaving[near]
+        return picks, free, kept, self.slabs.halo_flags(c[kept], self.rank)
+
+    def _incoming(self, received: list, empty: dict) -> dict:
         incoming = {
-            name: np.concatenate([p[name] for p in received]) if received else host[name][:0]
-            for name in host
+            name: np.concatenate([p[name] for p in received]) if received else empty[name][:0]
+            for name in empty
         }
         rc = incoming["x"][:, self.slabs.axis].astype(np.float64)
-        incoming["halo"] = (self.slabs.owner(rc) != self.rank).astype(np.uint8)
+        copy = self.slabs.owner(rc) != self.rank
+        incoming["halo"] = np.where(copy, self.slabs.halo_flags(rc, self.rank), 0).astype(np.uint8)
         count = len(incoming["id"])
         self.exchanged_particles += count
         self.migrated += int(np.count_nonzero(incoming["halo"] == 0))
-        if count > len(free):  # outgrown: new arrays, 1.1 x what is held
-            self.reallocations += 1
-            kept = np.ones(len(halo), dtype=bool)
-            kept[free] = False
-            local = {n: np.concatenate([v[kept], incoming[n]]) for n, v in host.items()}
-            self._allocate(local, self._clock_attributes())
+        return incoming
+
+    def _exchange_on_device(self) -> None:
+        """``_exchange_on_host``'s moves with the plan made and the rows moved on the device
+        (``kernels.exchange``): a kernel classifies every slot (sent to which ranks, free, kept
+        as a copy), a scan compacts the slots that take part, and only those slots' flags and
+        the rows sent and received cross the host link; the host's work is the halo's size,
+        not the rank's. Bit for bit the host path's decisions (the same float64 compares)."""
+        from .kernels import exchange as X
+
+        arrays = self._state_arrays()
+        s = self.solver
+        n = s.particle_count
+        others = [q for q in range(self.size) if q != self.rank]
+        if len(others) > 32:  # (the send mask's bits: past 32 ranks, the host plan)
+            return self._exchange_on_host()
+        slabs = self.slabs
+        cuts = slabs.cuts
+        bounds = [float(cuts[q + k]) for q in others for k in (0, 1)]
+        bounds += [float(cuts[self.rank]), float(cuts[self.rank + 1])]
+        own_lo = -np.inf if self.rank == 0 else float(cuts[self.rank])
+        own_hi = np.inf if self.rank == self.size - 1 else float(cuts[self.rank + 1])
+        w = self._exchange_scratch(n)
+        with wp.ScopedDevice(s.device):
+            wp.launch(X.axis_coordinate, n, inputs=[arrays["x"], slabs.axis, w["coordinate"]])
+            w["bounds"].assign(np.asarray(bounds, dtype=np.float64))
+            wp.launch(
+                X.classify_slots,
+                n,
+                inputs=[
+                    w["coordinate"],
+                    arrays["halo"],
+                    arrays["body"],
+                    w["bounds"],
+                    len(others),
+                    own_lo,
+                    own_hi,
+                    slabs.halo,
+                    slabs.period,
+                    LOST,
+                    w["interesting"],
+                    w["sends"],
+                    w["fate"],
+                ],
+            )
+            wp.utils.array_scan(w["interesting"], w["position"], inclusive=False)
+            inputs = [w["interesting"], w["position"], w["compact"], w["total"]]
+            wp.launch(X.compact_slots, n, inputs=inputs)
+            m = int(w["total"].numpy()[0])
+            index = w["compact"][:m]
+            taking = {}
+            for name in ("sends", "fate", "coordinate"):
+                out = wp.empty(m, dtype=w[name].dtype)
+                if m:
+                    wp.launch(X.gather_rows, m, inputs=[w[name], index, out])
+                taking[name] = out.numpy()
+            slots = index.numpy()
+        self.link_bytes += 4 + m * (4 + 4 + 1 + 8)
+        mask, fate = taking["sends"], taking["fate"]
+        picks = [None] * self.size
+        for t, q in enumerate(others):
+            picks[q] = slots[((mask >> np.uint32(t)) & np.uint32(1)) != 0].astype(np.int64)
+        free = slots[fate == 1].astype(np.int64)
+        stay_as_copies = slots[fate == 2].astype(np.int64)
+        stay_flags = slabs.halo_flags(taking["coordinate"][fate == 2], self.rank)
+        self._move_rows_on_device(arrays, picks, free, stay_as_copies, stay_flags)
+
+    def _exchange_scratch(self, n: int) -> dict:
+        """The device exchange's work arrays for n slots (kept while the capacity is)."""
+        w = getattr(self, "_exchange_work", None)
+        if w is not None and w["n"] == n and w["device"] == self.solver.device:
+            return w
+        with wp.ScopedDevice(self.solver.device):
+            w = {
+                "n": n,
+                "device": self.solver.device,
+                "coordinate": wp.empty(n, dtype=wp.float64),
+                "interesting": wp.empty(n, dtype=wp.int32),
+                "position": wp.empty(n, dtype=wp.int32),
+                "compact": wp.empty(n, dtype=wp.int32),
+                "sends": wp.empty(n, dtype=wp.uint32),
+                "fate": wp.empty(n, dtype=wp.uint8),
+                "total": wp.zeros(1, dtype=wp.int32),
+                "bounds": wp.empty(2 * self.size, dtype=wp.float64),
+            }
+        self._exchange_work = w
+        return w
+
+    def _move_rows_on_device(self, arrays, picks, free, stay_as_copies, stay_flags) -> None:
+        """Gather the rows sent, ``alltoall`` them, scatter the rows received into free slots
+        (``kernels.exchange``); the leftover free slots become FREE_SLOT, the leavers kept as
+        copies take their halo flags."""
+        from .kernels.exchange import gather_rows, scatter_rows
+
+        device = self.solver.device
+        sent = np.concatenate([p for p in picks if p is not None] or [np.zeros(0, np.int64)])
+        rows = {}
+        with wp.ScopedDevice(device):
+            index = wp.array(sent.astype(np.int32), dtype=wp.int32)
+            for name, array in arrays.items():
+                out = wp.empty(len(sent), dtype=array.dtype)
+                if len(sent):
+                    wp.launch(gather_rows, len(sent), inputs=[array, index, out])
+                rows[name] = out.numpy()
+                self.link_bytes += rows[name].nbytes
+        packs, start = [], 0
+        for p in picks:
+            if p is None:
+                packs.append(None)
+                continue
+            packs.append({n: v[start : start + len(p)] for n, v in rows.items()})
+            start += len(p)
+        received = [p for q, p in enumerate(self.comm.alltoall(packs)) if q != self.rank]
+        incoming = self._incoming(received, rows)
+        count = len(incoming["id"])
+        if count > len(free):  # outgrown: new arrays from the whole state (rare)
+            host = {name: array.numpy() for name, array in arrays.items()}
+            host["halo"][stay_as_copies] = stay_flags
+            self._reallocate(host, free, incoming)
+            return
+        slots, rest = free[:count], free[count:]
+        # the slots' new rows; the rest of the free slots free; the leavers kept as copies
+        lost = np.full(len(rest), LOST, dtype=incoming["body"].dtype)
+        moves = {
+            "body": (np.concatenate([slots, rest]), np.concatenate([incoming["body"], lost])),
+            "halo": (
+                np.concatenate([slots, rest, stay_as_copies]),
+                np.concatenate(
+                    [incoming["halo"], np.full(len(rest), FREE_SLOT, np.uint8), stay_flags]
+                ),
+            ),
+        }
+        with wp.ScopedDevice(device):
+            for name, array in arrays.items():
+                index, values = moves.get(name, (slots, incoming[name]))
+                if len(index) == 0:
+                    continue
+                upload = wp.array(np.ascontiguousarray(values), dtype=array.dtype)
+                where = wp.array(index.astype(np.int32), dtype=wp.int32)
+                wp.launch(scatter_rows, len(index), inputs=[upload, where, array])
+                self.link_bytes += values.nbytes + 4 * len(index)
+
+    def _reallocate(self, host: dict, free: np.ndarray, incoming: dict) -> None:
+        """New arrays, 1.1 x what is held: the kept slots and the received rows."""
+        self.reallocations += 1
+        kept = np.ones(len(host["halo"]), dtype=bool)
+        kept[free] = False
+        local = {n: np.concatenate([v[kept], incoming[n]]) for n, v in host.items()}
+        self._allocate(local, self._clock_attributes())
+
+    def _exchange_on_host(self) -> None:
+        """Migrants to their owners, fresh halo copies from every rank (module doc), in place:
+        the received particles fill the slots of the old copies and of the particles that left
+        (the next sort orders every cell by id whatever the slots), the rest become free. On
+        the CPU the arrays' numpy views are the arrays: nothing is copied but the rows moved."""
+        arrays = self._state_arrays()
+        host = {name: array.numpy() for name, array in arrays.items()}
+        halo = host["halo"]
+        c = host["x"][:, self.slabs.axis].astype(np.float64)
+        picks, free, stay_as_copies, stay_flags = self._plan(c, halo, host["body"])
+        packs = [None if p is None else {n: v[p] for n, v in host.items()} for p in picks]
+        received = [p for q, p in enumerate(self.comm.alltoall(packs)) if q != self.rank]
+        halo[stay_as_copies] = stay_flags
+        incoming = self._incoming(received, host)
+        count = len(incoming["id"])
+        if count > len(free):
+            self._reallocate(host, free, incoming)
             return
         slots, rest = free[:count], free[count:]
         for name, values in host.items():
             values[slots] = incoming[name]
         host["body"][rest] = LOST
-        halo[rest] = 1
-        if not self.solver.device.startswith("cpu"):  # (a GPU: the host copies go back)
+        halo[rest] = FREE_SLOT
+        if not self.solver.device.startswith("cpu"):  # (host copies of a GPU's arrays go back)
             for name, array in arrays.items():
                 array.assign(host[name])
+                self.link_bytes += 2 * host[name].nbytes
 
     def _clock_attributes(self) -> dict:
         s = self.solver
@@ -607,7 +829,10 @@ class DistributedSolver:
             for k in range(1, self.size)
         ]
         cuts = self.slabs.cuts.copy()
-        cuts[1:-1] = np.maximum.accumulate(np.asarray(inner))
+        # half way to the balanced cuts: the measured times are noisy (shared cores), so a
+        # damped move converges where a full one can overshoot and oscillate
+        target = np.maximum.accumulate(np.asarray(inner))
+        cuts[1:-1] = cuts[1:-1] + REBALANCE_DAMPING * (target - cuts[1:-1])
         self.slabs = dataclasses.replace(self.slabs, cuts=cuts)
         self.rebalances += 1
         self._exchange()
@@ -622,6 +847,7 @@ class DistributedSolver:
     def _gather(self) -> None:
         """The owned particles of every rank on rank 0 (by id), the series (each probe from the
         rank that owns its point), the failure."""
+        started = time.perf_counter()
         self._drain(self.solver)
         local = self.solver.fields()
         owned = local["halo"] == 0
@@ -633,9 +859,11 @@ class DistributedSolver:
         failures = self.comm.gather(failure, root=0)
         series = self.comm.gather(self._pending_series, root=0)
         self._pending_series = {}
+        self.gathers += 1
         if self.rank != 0:
             self._fields, self._series_out = None, {}
             self._failure = self.comm.bcast(None, root=0)  # (the same halt on every rank)
+            self.gather_seconds += time.perf_counter() - started
             return
         joined = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
         order = np.argsort(joined["id"], kind="stable")
@@ -648,6 +876,7 @@ class DistributedSolver:
         if chosen is not None:
             chosen["state"] = self._fields
         self._failure = chosen
+        self.gather_seconds += time.perf_counter() - started
         self._series_out = self._combine_series(series)
 
     def _combine_series(self, series: list) -> dict:
@@ -674,9 +903,9 @@ class DistributedSolver:
         probe = next(p for p in self.model.scene.probes if p.name == name)
         axis = self.slabs.axis
         rows = len(per_rank[0])
-        position = list(probe.position)
-        if axis < len(position):
-            return np.full(rows, int(self.slabs.owner(np.array([position[axis]]))[0]))
+        bottom, top = probe.ends()  # (a point probe: the same point twice)
+        if bottom[axis] == top[axis]:  # the cut axis does not run along the sampled line
+            return np.full(rows, int(self.slabs.owner(np.array([float(bottom[axis])]))[0]))
         owners = np.zeros(rows, dtype=np.int64)  # a gauge's vertical line cut by the slabs
         for r, rank_rows in enumerate(per_rank):
             values = rank_rows[:, 1]
@@ -752,19 +981,32 @@ class DistributedSolver:
         for _ in range(count):
             self._one_step(False)
 
+    def reset_statistics(self) -> None:
+        """Start ``communication()``'s sums afresh (a benchmark after its warm-up steps); the
+        balance checks keep their schedule."""
+        self.step_seconds = self.exchange_seconds = self._balanced_at = 0.0
+        self.exchanged_particles = self.link_bytes = 0
+        self._steps_at_reset = self.local_steps
+
     def communication(self) -> dict:
         """Wall time in the step's graphs and in the exchange and reductions (host, MPI), the
-        steps, the copies received per step, re-balances and re-allocations of this rank."""
-        steps = max(self.local_steps, 1)
+        steps, the copies received per step, re-balances and re-allocations of this rank
+        (since the start or the last ``reset_statistics``)."""
+        counted = self.local_steps - self._steps_at_reset
+        steps = max(counted, 1)
         return {
             "rank": self.rank,
             "ranks": self.size,
-            "steps": self.local_steps,
+            "steps": counted,
             "step_seconds": self.step_seconds,
             "exchange_seconds": self.exchange_seconds,
             "exchange_share": self.exchange_seconds
             / max(self.exchange_seconds + self.step_seconds, 1e-30),
             "received_per_step": self.exchanged_particles / steps,
+            "gathers": self.gathers,
+            "gather_seconds": self.gather_seconds,
+            "device_exchange": self.device_exchange,
+            "link_bytes_per_step": self.link_bytes / steps,  # device <-> host, exchanges only
             "state_bytes_per_particle": sum(
                 wp.types.type_size_in_bytes(a.dtype) for a in self._state_arrays().values()
             ),
@@ -783,10 +1025,9 @@ def _write(array, data: np.ndarray, offset: int) -> None:
     if array.device.is_cpu:
         view = array.numpy()
         view[offset : offset + len(data)] = data
-    else:
-        host = array.numpy()
-        host[offset : offset + len(data)] = data
-        array.assign(host)
+    else:  # (only the rows written cross the link)
+        rows = wp.array(np.ascontiguousarray(data), dtype=array.dtype, device=array.device)
+        wp.copy(array, rows, dest_offset=offset, count=len(data))
 
 
 def _op(name: str):

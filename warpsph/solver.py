@@ -33,6 +33,7 @@ from .kernels.types import (
     DT,
     DT_PREV,
     DT_STABLE,
+    HALO_PASSES,
     HALT_REASONS,
     HALTED,
     NEXT_SAMPLE,
@@ -202,6 +203,8 @@ class Solver:
             "fold_count": fold_count,
             "series_capacity": SERIES_CAPACITY,
             "id_bits": max(int(ids).bit_length(), 1),
+            # an MPI rank's pass depths (warpsph.distributed); elsewhere unread
+            "halo_levels": getattr(self.model, "halo_levels", (255,) * len(HALO_PASSES)),
         }
         c = self.model.constants
         dim = self.model.features.dim
@@ -212,6 +215,8 @@ class Solver:
                 value = self.vec(*[float(v) for v in value[:dim]])
             elif field.kind == "vec3i":
                 value = wp.vec3i(*value)
+            elif field.kind == "levels":
+                value = wp.types.vector(length=len(HALO_PASSES), dtype=wp.int32)(*value)
             setattr(p, field.name, value)
         return p
 
