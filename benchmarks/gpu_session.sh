@@ -7,7 +7,8 @@
 # on the GPU, with --formulation), basebench:CASE:N,... (the same with the older
 # package under .gpu/base/warpsph, for a baseline measured on the same card in the same call),
 # run:SCENARIO:DX[:KEY=V,...] (a whole run with its report; metrics and log come back),
-# flux:DX[:KEY=V,...] (benchmarks/wave_maker_flux.py on the GPU: the wave's energy flux).
+# flux:DX[:KEY=V,...] (benchmarks/wave_maker_flux.py on the GPU: the wave's energy flux),
+# mpi:SIZE:STEPS (benchmarks/mpi_gpu_check.py: the distributed path on the GPU).
 set -u
 mkdir -p /tmp/site /tmp/pkg "$OUT"
 if [ ! -d /tmp/site/warp ]; then
@@ -71,6 +72,19 @@ for step in "$@"; do
       ( time python3 "$REPO"/benchmarks/wave_maker_flux.py "$dx" "/tmp/flux$tag.h5" --device cuda:0 \
         ${extra//,/ } ) > "$OUT/flux_$tag.txt" 2>&1
       tail -9 "$OUT/flux_$tag.txt" ;;
+    mpi:*)
+      # mpi:SIZE:STEPS: benchmarks/mpi_gpu_check.py (1 rank, 2 ranks sharing the GPU, speed)
+      spec=${step#mpi:}
+      log="$OUT/mpi_gpu.txt"
+      python3 "$REPO"/benchmarks/mpi_gpu_check.py self /tmp/mpicheck 2>&1 | tail -3 | tee -a "$log"
+      if command -v mpiexec > /dev/null; then
+        OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpiexec -n 2 python3 "$REPO"/benchmarks/mpi_gpu_check.py world /tmp/mpicheck 2>&1 \
+          | tail -3 | tee -a "$log"
+      else
+        echo "no mpiexec on this image: the 2-rank check not run" | tee -a "$log"
+      fi
+      python3 "$REPO"/benchmarks/mpi_gpu_check.py speed /tmp/mpicheck ${spec//:/ } 2>&1 \
+        | tail -3 | tee -a "$log" ;;
     bench:* | basebench:*)
       # bench:CASE:N,N[:FORMULATION,FORMULATION] (the formulations of warpsph bench --formulation)
       spec=${step#*bench:}

@@ -3,7 +3,7 @@
     python3 benchmarks/mpi_scaling.py CASE SIZE STEPS [OUT.json]
 
 CASE: ``dam_break_2d`` (SIZE fluid particles) or ``dam_break_3d`` (about SIZE particles), the
-cases of ``warpsph bench`` (default preset). Runs, each after 20 warm-up steps, STEPS timed
+cases of ``warpsph bench`` (default preset). Runs, each after 60 warm-up steps, STEPS timed
 steps (the best of 3 interleaved repeats) of: the plain solver on 1 CPU thread and on every
 core (threads), the distributed path on 1 rank (MPI.COMM_SELF: its exchange costs without any
 neighbour), and ``mpiexec -n 2`` (one thread per rank); prints one JSON line per run
@@ -21,7 +21,7 @@ import sys
 import time
 import warnings
 
-WARMUP = 20
+WARMUP = 60  # (the distributed runs' early balance checks, at 20 and 50 steps, within it)
 REPEATS = 3
 
 
@@ -53,8 +53,7 @@ def worker(case: str, size: int, steps: int, mode: str) -> None:
     solver.step(WARMUP) if comm is not False else simulation.step(WARMUP)
     reset = getattr(solver, "communication", None)
     if reset is not None:
-        solver.step_seconds = solver.exchange_seconds = 0.0
-        solver.local_steps = solver.exchanged_particles = 0
+        solver.reset_statistics()
     start = time.perf_counter()
     if comm is not False:
         solver.step(steps)
