@@ -98,3 +98,21 @@ def axis_coordinate(x: wp.array(dtype=Any), axis: int, out: wp.array(dtype=wp.fl
     """out[i] = x[i][axis] as float64 (the cuts' precision)."""
     i = wp.tid()
     out[i] = wp.float64(x[i][axis])
+
+
+@wp.kernel
+def pack_plan(
+    compact: wp.array(dtype=wp.int32),
+    sends: wp.array(dtype=wp.uint32),
+    fate: wp.array(dtype=wp.uint8),
+    coordinate: wp.array(dtype=wp.float64),
+    out: wp.array(dtype=wp.float64),
+):
+    """Row t of the taking-part slots: (slot, send mask, fate, axis coordinate), for one
+    transfer (slot indices, masks of up to 32 bits and flags exact in float64)."""
+    t = wp.tid()
+    i = compact[t]
+    out[4 * t + 0] = wp.float64(i)
+    out[4 * t + 1] = wp.float64(sends[i])
+    out[4 * t + 2] = wp.float64(fate[i])
+    out[4 * t + 3] = coordinate[i]

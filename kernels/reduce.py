@@ -119,4 +119,47 @@ def reduction_functions(features):
             w, t, min_dt, max_speed, max_deviation, worst, nonfinite, lost, min_gap, gap_index
         )
 
-    return namespace(torque, empty_slot, store_slot, sum_forces, reduce_slots, fold, moment=moment)
+    @wp.kernel(module="unique", enable_backward=False)
+    def read_slots(w: Scratch, slots: int, out: wp.array(dtype=wp.float64)):
+        """An MPI rank (warpsph.distributed): the first ``slots`` slots into one buffer, field
+        by field (SLOT_FIELDS order; indices and counts exact in float64), for one transfer."""
+        t = wp.tid()
+        out[0 * slots + t] = wp.float64(w.block_min_dt[t])
+        out[1 * slots + t] = wp.float64(w.block_max_speed[t])
+        out[2 * slots + t] = wp.float64(w.block_max_density_deviation[t])
+        out[3 * slots + t] = wp.float64(w.block_nonfinite[t])
+        out[4 * slots + t] = wp.float64(w.block_lost[t])
+        out[5 * slots + t] = wp.float64(w.block_worst_index[t])
+        out[6 * slots + t] = wp.float64(w.block_min_gap[t])
+        out[7 * slots + t] = wp.float64(w.block_gap_index[t])
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def write_slots(w: Scratch, values: wp.array(dtype=wp.float64)):
+        """An MPI rank: slot 0 takes values[0:8] (the slots reduced over ranks), every other
+        slot values[8:16] (neutral), SLOT_FIELDS order."""
+        t = wp.tid()
+        k = wp.where(t == 0, 0, 8)
+        store_slot(
+            w,
+            t,
+            real(values[k + 0]),
+            real(values[k + 1]),
+            real(values[k + 2]),
+            int(values[k + 5]),
+            int(values[k + 3]),
+            int(values[k + 4]),
+            real(values[k + 6]),
+            int(values[k + 7]),
+        )
+
+    return namespace(
+        torque,
+        empty_slot,
+        store_slot,
+        sum_forces,
+        reduce_slots,
+        fold,
+        read_slots,
+        write_slots,
+        moment=moment,
+    )

@@ -50,8 +50,11 @@ class StepKernels:
     open_free_slots: object | None = None
     open_spawn: object | None = None
     open_state: object | None = None
-    # one rank of an MPI run (warpsph.distributed): the cell keys from the (cell, id) sort
+    # one rank of an MPI run (warpsph.distributed): the cell keys from the (cell, id) sort, and
+    # the reduction slots read and written in one transfer each (reduce.py)
     narrow_keys: object | None = None
+    read_slots: object | None = None
+    write_slots: object | None = None
 
     def modules(self):
         """The Warp modules these kernels compile into (one per kernel)."""
@@ -78,6 +81,11 @@ def step_kernels(features) -> StepKernels:
         *passes,
         *make_integration_kernels(features),
         reduction_functions(features).fold,
+        *(
+            [reduction_functions(features).read_slots, reduction_functions(features).write_slots]
+            if features.distributed
+            else []
+        ),
         *make_clock_kernels(features),
     ]
     if features.walls:
@@ -108,6 +116,8 @@ def step_kernels(features) -> StepKernels:
         "sample_clock": None,
         "density_gradient": None,
         "narrow_keys": None,
+        "read_slots": None,
+        "write_slots": None,
     }
     named.update({kernel.func.__name__: kernel for kernel in kernels})
     return StepKernels(**{name: getattr(tk, name) for name in TYPES}, **named, **opened)

@@ -3,12 +3,14 @@
 Warp bundles NVRTC: it compiles CUDA source without a driver. The CUDA tests run only where a
 GPU is lent, which has been rare, so this test generates the CUDA source of every module of a
 few feature sets (both presets, the Verlet integrator's fused pass, 2D and 3D, walls, moving
-gate, plates, probes, forces, periodic axes) and compiles it for sm_90 (the H100/H200): a
+gate, plates, probes, forces, periodic axes, an MPI rank's; and the MPI exchange's kernels)
+and compiles it for sm_90 (the H100/H200): a
 CUDA-only compile error (a type the CPU's C++ accepts and NVRTC does not) fails here, in CI.
 It compiles, it does not run: the CUDA results are the CUDA tests' (test_determinism.py).
 Skipped where this Warp build has no NVRTC or its internal builder API differs.
 """
 
+import dataclasses
 import os
 
 import pytest
@@ -25,6 +27,7 @@ CASES = [
     ("column_impact_3d", 0.03, ["integrator=verlet"]),  # 3D, structure forces
     ("dam_break_pressure_2d", 0.02, []),  # probes (wall pressure)
     ("taylor_green_2d", 0.05, ["integrator=verlet"]),  # periodic axes, physical viscosity
+    ("hydrostatic_tank", 0.05, ["distributed"]),  # an MPI rank: halo levels, slot transfers
 ]
 
 
@@ -48,8 +51,12 @@ def test_every_module_compiles_for_cuda(tmp_path, name, dx, sets):
     if tools is None:
         pytest.skip("this Warp build has no NVRTC (or another builder API)")
     build, context = tools
-    scene = build_scene(name, sets, dx=dx, t_end=0.01)
-    modules = step_kernels(build_model(scene).features).modules()
+    distributed = "distributed" in sets
+    scene = build_scene(name, [s for s in sets if s != "distributed"], dx=dx, t_end=0.01)
+    features = build_model(scene).features
+    if distributed:
+        features = dataclasses.replace(features, distributed=True)
+    modules = step_kernels(features).modules()
     assert len(modules) >= 9
     for k, module in enumerate(modules):
         source = context.ModuleBuilder(module, module.options).codegen("cuda")
@@ -58,3 +65,23 @@ def test_every_module_compiles_for_cuda(tmp_path, name, dx, sets):
         out = str(tmp_path / f"module{k}.ptx")
         build.build_cuda(str(path), 90, out, pch_dir=None, use_precompiled_headers=False)
         assert os.path.getsize(out) > 1000, module.name
+
+
+def test_the_mpi_exchange_kernels_compile_for_cuda(tmp_path):
+    """kernels.exchange (a GPU rank's exchange plan: classify, compact, pack; the row moves are
+    generic and compile per State type when launched) for sm_90."""
+    tools = nvrtc()
+    if tools is None:
+        pytest.skip("this Warp build has no NVRTC (or another builder API)")
+    build, context = tools
+    from warpsph.kernels import exchange
+
+    module = exchange.classify_slots.module
+    source = context.ModuleBuilder(module, module.options).codegen("cuda")
+    for name in ("classify_slots", "compact_slots", "pack_plan"):
+        assert name in source, name
+    path = tmp_path / "exchange.cu"
+    path.write_text(source)
+    out = str(tmp_path / "exchange.ptx")
+    build.build_cuda(str(path), 90, out, pch_dir=None, use_precompiled_headers=False)
+    assert os.path.getsize(out) > 1000

@@ -25,8 +25,9 @@ left out of the statistics, lost counts and structure forces (``kernels.types`` 
 1. the step up to its reduction slots (``Solver._launch_passes``: one captured graph);
 2. the slots reduced over ranks (min stable step, max |v|, max density deviation, the min wall
    gap; non-finite and lost counts, structure forces and torques summed in rank order) and
-   written back, so the clock (dt, time, health monitor), the force series and the floating
-   bodies' motion are the same on every rank;
+   written back (one transfer each way: ``reduce.read_slots`` / ``write_slots``), so the
+   clock (dt, time, health monitor), the force series and the floating bodies' motion are the
+   same on every rank;
 3. the clock and the probes (``Solver._launch_clock``: a second graph);
 4. the exchange: owned particles that left the slab go to their new owner, every rank receives
    fresh copies of its halo (MPI ``alltoall``) into the slots of the old copies (in place: only
@@ -476,6 +477,16 @@ class DistributedSolver:
             self._maybe_rebalance()
         return stop
 
+    def _slot_buffer(self, slots: int):
+        """The device buffers of the slot transfers (kept while the solver is)."""
+        key = (id(self.solver), slots)
+        if getattr(self, "_slot_key", None) != key:
+            with wp.ScopedDevice(self.solver.device):
+                self._slot_packed = wp.empty(8 * slots, dtype=wp.float64)
+                self._slot_values = wp.empty(16, dtype=wp.float64)
+            self._slot_key = key
+        return self._slot_packed
+
     def _slot_arrays(self):
         w = self.solver.scratch
         names = (
@@ -498,7 +509,17 @@ class DistributedSolver:
         p = s.params
         w, names = self._slot_arrays()
         slots = min(p.block_count, p.fold_count)
-        host = {name: getattr(w, name)[:slots].numpy() for name in names}  # (the slots only)
+        k = s.kernels
+        packed = self._slot_buffer(slots)
+        with wp.ScopedDevice(s.device):  # (one transfer: the slots packed by reduce.read_slots)
+            wp.launch(k.read_slots, slots, inputs=[w, slots, packed])
+            flat = packed.numpy()
+        host = {
+            name: flat[i * slots : (i + 1) * slots].astype(
+                wp.dtype_to_numpy(getattr(w, name).dtype)
+            )
+            for i, name in enumerate(names)
+        }
         bodies = int(p.force_body_count) if self.model.features.force_bodies else 0
         forces = torques = None
         if bodies:
@@ -549,11 +570,11 @@ class DistributedSolver:
             "block_worst_index": -1,
             "block_gap_index": -1,
         }
-        for name in names:
-            array = getattr(w, name)
-            data = np.full(slots, neutral[name], dtype=host[name].dtype)
-            data[0] = values[name]
-            _write(array, data, 0)
+        row = np.array([values[n] for n in names] + [neutral[n] for n in names], np.float64)
+        upload = self._slot_values
+        with wp.ScopedDevice(s.device):  # (one transfer: reduce.write_slots fills every slot)
+            upload.assign(row)
+            wp.launch(k.write_slots, slots, inputs=[w, upload])
         if bodies:
             width_f = forces.shape[1]
             width_t = torques.shape[1]
@@ -656,16 +677,17 @@ class DistributedSolver:
             inputs = [w["interesting"], w["position"], w["compact"], w["total"]]
             wp.launch(X.compact_slots, n, inputs=inputs)
             m = int(w["total"].numpy()[0])
-            index = w["compact"][:m]
-            taking = {}
-            for name in ("sends", "fate", "coordinate"):
-                out = wp.empty(m, dtype=w[name].dtype)
-                if m:
-                    wp.launch(X.gather_rows, m, inputs=[w[name], index, out])
-                taking[name] = out.numpy()
-            slots = index.numpy()
-        self.link_bytes += 4 + m * (4 + 4 + 1 + 8)
-        mask, fate = taking["sends"], taking["fate"]
+            plan = np.zeros((0, 4))
+            if m:  # (one transfer: slot, send mask, fate and coordinate of each, as float64)
+                packed = wp.empty(4 * m, dtype=wp.float64)
+                inputs = [w["compact"], w["sends"], w["fate"], w["coordinate"], packed]
+                wp.launch(X.pack_plan, m, inputs=inputs)
+                plan = packed.numpy().reshape(m, 4)
+        self.link_bytes += 4 + 32 * m
+        slots = plan[:, 0].astype(np.int64)
+        mask = plan[:, 1].astype(np.uint32)
+        fate = plan[:, 2].astype(np.uint8)
+        taking = {"coordinate": plan[:, 3]}
         picks = [None] * self.size
         for t, q in enumerate(others):
             picks[q] = slots[((mask >> np.uint32(t)) & np.uint32(1)) != 0].astype(np.int64)
@@ -673,6 +695,12 @@ class DistributedSolver:
         stay_as_copies = slots[fate == 2].astype(np.int64)
         stay_flags = slabs.halo_flags(taking["coordinate"][fate == 2], self.rank)
         self._move_rows_on_device(arrays, picks, free, stay_as_copies, stay_flags)
+
+    def _empty_rows(self, arrays: dict) -> dict:
+        """Zero-row NumPy arrays of each State field's dtype and shape (made once)."""
+        if getattr(self, "_empty", None) is None:
+            self._empty = {name: array[:0].numpy() for name, array in arrays.items()}
+        return self._empty
 
     def _exchange_scratch(self, n: int) -> dict:
         """The device exchange's work arrays for n slots (kept while the capacity is)."""
@@ -704,14 +732,16 @@ class DistributedSolver:
         device = self.solver.device
         sent = np.concatenate([p for p in picks if p is not None] or [np.zeros(0, np.int64)])
         rows = {}
-        with wp.ScopedDevice(device):
-            index = wp.array(sent.astype(np.int32), dtype=wp.int32)
-            for name, array in arrays.items():
-                out = wp.empty(len(sent), dtype=array.dtype)
-                if len(sent):
+        if not len(sent):  # (nothing to send: empty rows of each field's shape, no transfer)
+            rows = {name: empty.copy() for name, empty in self._empty_rows(arrays).items()}
+        else:
+            with wp.ScopedDevice(device):
+                index = wp.array(sent.astype(np.int32), dtype=wp.int32)
+                for name, array in arrays.items():
+                    out = wp.empty(len(sent), dtype=array.dtype)
                     wp.launch(gather_rows, len(sent), inputs=[array, index, out])
-                rows[name] = out.numpy()
-                self.link_bytes += rows[name].nbytes
+                    rows[name] = out.numpy()
+                    self.link_bytes += rows[name].nbytes
         packs, start = [], 0
         for p in picks:
             if p is None:

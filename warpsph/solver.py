@@ -598,17 +598,18 @@ class Solver:
         force_rows, sample_rows = int(counters[SERIES_ROWS]), int(counters[SAMPLE_ROWS])
         if m.force_bodies and force_rows:
             width = self.force_width()
-            times = w.series_time.numpy()[:force_rows].copy()
-            values = w.series_force.numpy()[: force_rows * len(m.force_bodies) * width]
+            # (the rows written only: a slice of the device buffer, then one copy)
+            times = w.series_time[:force_rows].numpy().copy()
+            values = w.series_force[: force_rows * len(m.force_bodies) * width].numpy()
             self._force_rows.append((times, values.reshape(force_rows, -1, width).copy()))
             if m.rigid is not None:
                 bodies, width = len(m.scene.bodies), rigid_width(m.features.dim)
-                rows = w.series_rigid.numpy()[: force_rows * bodies * width]
+                rows = w.series_rigid[: force_rows * bodies * width].numpy()
                 self._rigid_rows.append((times, rows.reshape(force_rows, bodies, width).copy()))
         if m.probes["names"] and sample_rows:
             columns = m.probes["column_count"]
-            times = w.sample_time.numpy()[:sample_rows].copy()
-            values = w.sample_values.numpy()[: sample_rows * columns].reshape(sample_rows, -1)
+            times = w.sample_time[:sample_rows].numpy().copy()
+            values = w.sample_values[: sample_rows * columns].numpy().reshape(sample_rows, -1)
             self._sample_rows.append((times, values.copy()))
         if force_rows or sample_rows:
             counters[SERIES_ROWS] = 0
