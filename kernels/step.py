@@ -75,17 +75,14 @@ def step_kernels(features) -> StepKernels:
     passes = (
         [make_fused_kernel(features)] if features.verlet else [make_interaction_kernel(features)]
     )
+    slots = reduction_functions(features)
     kernels = [
         *make_grid_kernels(features),
         *make_density_kernels(features),
         *passes,
         *make_integration_kernels(features),
-        reduction_functions(features).fold,
-        *(
-            [reduction_functions(features).read_slots, reduction_functions(features).write_slots]
-            if features.distributed
-            else []
-        ),
+        slots.fold,
+        *([slots.read_slots, slots.write_slots] if features.distributed else []),
         *make_clock_kernels(features),
     ]
     if features.walls:

@@ -185,7 +185,7 @@ def _type(kind: str, dim: int, precision: str):
         "float64": wp.float64,
         "vec2d": wp.vec2d,
         "vec3i": wp.vec3i,
-        "levels": wp.types.vector(length=len(HALO_PASSES), dtype=wp.int32),
+        "levels": HALO_LEVELS,
         "mat": wp.types.matrix(shape=(dim, dim), dtype=real),
     }[kind]
 
@@ -201,6 +201,8 @@ HALO_PASSES = (
     "finish",
 )
 """The passes that skip an MPI rank's deeper halo copies (``Params.halo_levels``, one slot each)."""
+HALO_LEVELS = wp.types.vector(length=len(HALO_PASSES), dtype=wp.int32)
+"""The type of ``Params.halo_levels``."""
 
 PARAMS = (
     Field("smoothing_length", "real", "m", "h"),

@@ -679,7 +679,7 @@ class DistributedSolver:
             m = int(w["total"].numpy()[0])
             plan = np.zeros((0, 4))
             if m:  # (one transfer: slot, send mask, fate and coordinate of each, as float64)
-                packed = wp.empty(4 * m, dtype=wp.float64)
+                packed = w["plan"][: 4 * m]
                 inputs = [w["compact"], w["sends"], w["fate"], w["coordinate"], packed]
                 wp.launch(X.pack_plan, m, inputs=inputs)
                 plan = packed.numpy().reshape(m, 4)
@@ -719,6 +719,9 @@ class DistributedSolver:
                 "fate": wp.empty(n, dtype=wp.uint8),
                 "total": wp.zeros(1, dtype=wp.int32),
                 "bounds": wp.empty(2 * self.size, dtype=wp.float64),
+                "plan": wp.empty(4 * n, dtype=wp.float64),  # (pack_plan's rows)
+                "sent": wp.empty(n, dtype=wp.int32),  # the slots sent
+                "filled": wp.empty(n, dtype=wp.int32),  # the slots written (received, freed, kept)
             }
         self._exchange_work = w
         return w
@@ -730,13 +733,15 @@ class DistributedSolver:
         from .kernels.exchange import gather_rows, scatter_rows
 
         device = self.solver.device
+        w = self._exchange_scratch(self.solver.particle_count)
         sent = np.concatenate([p for p in picks if p is not None] or [np.zeros(0, np.int64)])
         rows = {}
         if not len(sent):  # (nothing to send: empty rows of each field's shape, no transfer)
             rows = {name: empty.copy() for name, empty in self._empty_rows(arrays).items()}
         else:
             with wp.ScopedDevice(device):
-                index = wp.array(sent.astype(np.int32), dtype=wp.int32)
+                index = w["sent"][: len(sent)]
+                index.assign(sent.astype(np.int32))
                 for name, array in arrays.items():
                     out = wp.empty(len(sent), dtype=array.dtype)
                     wp.launch(gather_rows, len(sent), inputs=[array, index, out])
@@ -757,27 +762,33 @@ class DistributedSolver:
             host["halo"][stay_as_copies] = stay_flags
             self._reallocate(host, free, incoming)
             return
-        slots, rest = free[:count], free[count:]
-        # the slots' new rows; the rest of the free slots free; the leavers kept as copies
+        rest = free[count:]
+        # one index upload: the slots that take the received rows (every field), then the rest
+        # of the free slots (body LOST, FREE_SLOT), then the leavers kept as copies (halo flags)
+        filled = np.concatenate([free, stay_as_copies]).astype(np.int32)
         lost = np.full(len(rest), LOST, dtype=incoming["body"].dtype)
         moves = {
-            "body": (np.concatenate([slots, rest]), np.concatenate([incoming["body"], lost])),
+            "body": (len(free), np.concatenate([incoming["body"], lost])),
             "halo": (
-                np.concatenate([slots, rest, stay_as_copies]),
+                len(filled),
                 np.concatenate(
                     [incoming["halo"], np.full(len(rest), FREE_SLOT, np.uint8), stay_flags]
                 ),
             ),
         }
+        if len(filled) == 0:
+            return
         with wp.ScopedDevice(device):
+            where = w["filled"][: len(filled)]
+            where.assign(filled)
+            self.link_bytes += filled.nbytes
             for name, array in arrays.items():
-                index, values = moves.get(name, (slots, incoming[name]))
-                if len(index) == 0:
+                k, values = moves.get(name, (count, incoming[name]))
+                if k == 0:
                     continue
                 upload = wp.array(np.ascontiguousarray(values), dtype=array.dtype)
-                where = wp.array(index.astype(np.int32), dtype=wp.int32)
-                wp.launch(scatter_rows, len(index), inputs=[upload, where, array])
-                self.link_bytes += values.nbytes + 4 * len(index)
+                wp.launch(scatter_rows, k, inputs=[upload, where[:k], array])
+                self.link_bytes += values.nbytes
 
     def _reallocate(self, host: dict, free: np.ndarray, incoming: dict) -> None:
         """New arrays, 1.1 x what is held: the kept slots and the received rows."""

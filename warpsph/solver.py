@@ -33,6 +33,7 @@ from .kernels.types import (
     DT,
     DT_PREV,
     DT_STABLE,
+    HALO_LEVELS,
     HALO_PASSES,
     HALT_REASONS,
     HALTED,
@@ -216,7 +217,7 @@ class Solver:
             elif field.kind == "vec3i":
                 value = wp.vec3i(*value)
             elif field.kind == "levels":
-                value = wp.types.vector(length=len(HALO_PASSES), dtype=wp.int32)(*value)
+                value = HALO_LEVELS(*value)
             setattr(p, field.name, value)
         return p
 
